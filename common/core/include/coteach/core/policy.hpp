@@ -1,0 +1,88 @@
+#pragma once
+// Instruction policy (paper section III.D): subgoal transitions Pi, per-subgoal primitive
+// transitions pi(X), and a Gaussian over actuator velocities per primitive theta.
+#include <Eigen/Core>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "coteach/core/demonstration.hpp"
+#include "coteach/core/dpmirl.hpp"
+#include "coteach/core/primitive.hpp"
+#include "coteach/core/robot.hpp"
+#include "coteach/core/segmentation.hpp"
+
+namespace coteach {
+
+struct PolicyParams {
+  SegmentationParams segmentation;
+  DpmirlParams dpmirl;
+  /// Additive (Lidstone) smoothing added to every off-diagonal transition count.
+  double smoothing = 0.1;
+  /// An operator primitive is erroneous when its smoothed probability from here is below this.
+  double error_probability = 0.02;
+  /// Squared Mahalanobis radius of a subgoal's region (chi-square, 4 dof: 9.49 = 95 %).
+  double gate_mahalanobis2 = 9.49;
+};
+
+/// theta: diagonal Gaussian over joint velocities [rad/s] of the samples of one primitive.
+struct PrimitiveInfo {
+  PrimitiveCode code = 0;
+  std::size_t segments = 0;        ///< training segments with this primitive
+  std::size_t samples = 0;         ///< training samples in those segments
+  Eigen::VectorXd velocity_mean;   ///< [rad/s] per joint
+  Eigen::VectorXd velocity_variance;  ///< [(rad/s)^2] per joint
+};
+
+struct TrainingSummary {
+  std::size_t demos = 0;
+  std::size_t samples = 0;
+  std::size_t segments = 0;
+  double duration = 0.0;  ///< [s] total recorded time
+};
+
+struct InstructionPolicy {
+  std::string robot_name;
+  std::string robot_hash;  ///< content hash of the robot description it was trained for
+  std::size_t dof = 0;
+  std::vector<std::string> object_names;
+  PolicyParams params;
+  SegmentationModel segmentation;
+  std::vector<Subgoal> subgoals;            ///< K
+  std::vector<PrimitiveInfo> primitives;    ///< P, sorted by primitive string
+  Eigen::MatrixXd subgoal_counts;           ///< K x K, consecutive distinct subgoals [from][to]
+  Eigen::VectorXd subgoal_start_counts;     ///< K, subgoal of each demo's first segment
+  /// Per subgoal k: P x P counts [prev][next] of consecutive segments whose second segment
+  /// starts in subgoal k.
+  std::vector<Eigen::MatrixXd> transition_counts;
+  Eigen::MatrixXd global_counts;            ///< P x P, all consecutive segments (baseline)
+  TrainingSummary summary;
+
+  std::size_t subgoal_count() const { return subgoals.size(); }
+  std::size_t primitive_count() const { return primitives.size(); }
+  std::optional<std::size_t> primitive_index(PrimitiveCode code) const;
+  /// Pi: smoothed rows of subgoal_counts (diagonal 0, rows sum to 1).
+  Eigen::MatrixXd subgoal_transitions() const;
+  /// pi(k): smoothed rows of transition_counts[k] (diagonal 0, rows sum to 1).
+  Eigen::MatrixXd primitive_transitions(std::size_t k) const;
+  /// Smoothed rows of global_counts.
+  Eigen::MatrixXd global_transitions() const;
+};
+
+/// Rows of counts + smoothing on the off-diagonal, normalised; the diagonal stays 0 (consecutive
+/// segments always differ). A 1 x 1 matrix becomes [1].
+Eigen::MatrixXd smoothed_transitions(const Eigen::MatrixXd& counts, double smoothing);
+
+/// What training saw, for reports.
+struct TrainingReport {
+  std::vector<std::vector<Segment>> segments;  ///< per demo
+  DpmirlResult dpmirl;
+};
+
+/// Trains segmentation, DPMIRL and the policy. All demos must share the robot's joints and the
+/// same object names in the same order (callers validate; throws std::invalid_argument otherwise).
+InstructionPolicy train_policy(const RobotModel& robot, std::span<const Demonstration> demos,
+                               const PolicyParams& params, TrainingReport* report = nullptr);
+
+}  // namespace coteach

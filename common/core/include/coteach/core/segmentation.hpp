@@ -1,0 +1,96 @@
+#pragma once
+// Action-primitive segmentation (paper section III.A-B): per joint, k-means (k = 3) on the pooled
+// joint velocities, one Gaussian per cluster, per-sample classification with threshold eta, and
+// maximal runs of equal primitives with short runs merged away.
+#include <Eigen/Core>
+#include <array>
+#include <span>
+#include <vector>
+
+#include "coteach/core/demonstration.hpp"
+#include "coteach/core/primitive.hpp"
+#include "coteach/core/robot.hpp"
+
+namespace coteach {
+
+struct SegmentationParams {
+  /// Stationary when the posterior p(r_j = 2 | v) exceeds eta (0 < eta < 1).
+  double eta = 0.5;
+  /// [s] runs shorter than this are merged into a neighbour (chatter suppression); 0 disables.
+  double min_duration = 0.2;
+  /// A motion cluster whose mean speed is below this fraction of the joint's max velocity is not
+  /// a motion: the joint is treated as never moving that way (see docs/algorithms.md).
+  double min_motion_fraction = 0.05;
+  int max_iterations = 200;  ///< Lloyd iterations cap per joint
+};
+
+struct Gaussian1d {
+  double mean = 0.0;      ///< [rad/s]
+  double variance = 1.0;  ///< [(rad/s)^2], > 0
+  double weight = 0.0;    ///< prior: fraction of pooled samples in the cluster
+};
+
+/// Class Gaussians of one joint, indexed by Motion - 1 (0 positive, 1 stationary, 2 negative).
+struct JointClassModel {
+  std::array<Gaussian1d, 3> classes;
+  /// True when that motion cluster was not observed (never moved that way): a synthetic
+  /// Gaussian stands in for it so live motion that way is still recognised.
+  std::array<bool, 3> synthetic = {false, false, false};
+  int iterations = 0;  ///< Lloyd iterations k-means took
+};
+
+struct SegmentationModel {
+  SegmentationParams params;
+  std::vector<JointClassModel> joints;
+
+  std::size_t dof() const { return joints.size(); }
+  /// Class of one joint velocity v [rad/s]. Not allocation-free-critical; safe to call per sample.
+  Motion classify(std::size_t joint, double v) const;
+  /// Primitive for one velocity vector (dof() entries) [rad/s].
+  PrimitiveCode classify(const double* velocity) const;
+};
+
+/// 1-D k-means with k = 3, deterministic initialisation at the 1/6, 1/2 and 5/6 quantiles.
+/// Returns the three clusters sorted by mean (ascending) and the iteration count.
+struct KMeans1dResult {
+  std::array<Gaussian1d, 3> clusters;  ///< ascending means; weight = fraction of samples
+  std::array<std::size_t, 3> counts{};
+  int iterations = 0;
+};
+KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations);
+
+/// Fits the per-joint class model on the velocities of all demonstrations, pooled per joint.
+SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demonstration> demos,
+                                   const SegmentationParams& params);
+
+/// Per-sample primitives (T entries) of one demonstration's velocities (T x n) [rad/s].
+std::vector<PrimitiveCode> classify_samples(const SegmentationModel& model,
+                                            const Eigen::MatrixXd& velocity);
+
+/// A run of equal primitives: samples [begin, end), with the pose where it starts.
+struct Segment {
+  std::size_t demo = 0;      ///< index of the demonstration in the dataset
+  std::size_t begin = 0;     ///< first sample index
+  std::size_t end = 0;       ///< one past the last sample index
+  double start_time = 0.0;   ///< [s] time of sample `begin`
+  double end_time = 0.0;     ///< [s] time of sample `end` (next segment's start), or last sample
+  PrimitiveCode primitive = 0;
+  Pose start_pose = Pose::Zero();  ///< end-effector pose at `begin`
+};
+
+/// Maximal runs of equal labels, then runs shorter than min_duration [s] merged away: the
+/// shortest short run first (earliest on ties) joins the neighbour whose primitive agrees on more
+/// joints (on ties the longer neighbour, then the earlier one); equal neighbours then coalesce.
+std::vector<Segment> segment_labels(const std::vector<PrimitiveCode>& labels,
+                                    const std::vector<double>& time, double min_duration,
+                                    std::size_t demo_index, const Eigen::MatrixXd& pose);
+
+/// Labels rewritten so that each sample carries its segment's primitive.
+std::vector<PrimitiveCode> labels_from_segments(const std::vector<Segment>& segments,
+                                                std::size_t size);
+
+/// Full segmentation of a dataset with an already fitted model.
+std::vector<Segment> segment_demo(const SegmentationModel& model, const Demonstration& demo,
+                                  std::size_t demo_index);
+
+}  // namespace coteach

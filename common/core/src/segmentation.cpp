@@ -1,0 +1,379 @@
+#include "coteach/core/segmentation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <set>
+#include <stdexcept>
+#include <tuple>
+
+namespace coteach {
+namespace {
+
+constexpr std::size_t kSubsampleTarget = 4096;
+
+struct Accumulator {
+  std::array<double, 3> sum{};
+  std::array<std::size_t, 3> count{};
+};
+
+// One Lloyd assignment + update pass over `values` (1-D: nearest mean = interval between
+// midpoints). Returns the per-cluster sums and counts.
+Accumulator lloyd_pass(std::span<const double> values, std::size_t stride,
+                       const std::array<double, 3>& means) {
+  const double b01 = 0.5 * (means[0] + means[1]);
+  const double b12 = 0.5 * (means[1] + means[2]);
+  Accumulator acc;
+  for (std::size_t i = 0; i < values.size(); i += stride) {
+    const double v = values[i];
+    const int k = static_cast<int>(v >= b01) + static_cast<int>(v >= b12);
+    acc.sum[k] += v;
+    ++acc.count[k];
+  }
+  return acc;
+}
+
+// Lloyd iterations until the partition stops changing. In 1-D the clusters are contiguous
+// intervals of the sorted values, so equal counts on two passes mean an equal partition.
+int lloyd(std::span<const double> values, std::size_t stride, std::array<double, 3>& means,
+          std::array<std::size_t, 3>& counts, int max_iterations) {
+  int it = 0;
+  std::array<std::size_t, 3> previous = {std::numeric_limits<std::size_t>::max(), 0, 0};
+  while (it < max_iterations) {
+    ++it;
+    const Accumulator acc = lloyd_pass(values, stride, means);
+    for (int k = 0; k < 3; ++k) {
+      if (acc.count[k] > 0) means[k] = acc.sum[k] / static_cast<double>(acc.count[k]);
+    }
+    counts = acc.count;
+    if (counts == previous) break;
+    previous = counts;
+  }
+  return it;
+}
+
+Gaussian1d merge(const Gaussian1d& a, std::size_t na, const Gaussian1d& b, std::size_t nb) {
+  const double n = static_cast<double>(na + nb);
+  if (n == 0) return a;
+  const double wa = static_cast<double>(na) / n;
+  const double wb = static_cast<double>(nb) / n;
+  Gaussian1d g;
+  g.mean = wa * a.mean + wb * b.mean;
+  g.variance = wa * (a.variance + a.mean * a.mean) + wb * (b.variance + b.mean * b.mean) -
+               g.mean * g.mean;
+  g.weight = a.weight + b.weight;
+  return g;
+}
+
+double log_density(const Gaussian1d& g, double v) {
+  const double d = v - g.mean;
+  return std::log(g.weight) - 0.5 * std::log(2.0 * std::numbers::pi * g.variance) -
+         d * d / (2.0 * g.variance);
+}
+
+}  // namespace
+
+KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations) {
+  KMeans1dResult r;
+  const std::size_t n = values.size();
+  if (n == 0) {
+    for (auto& c : r.clusters) c = Gaussian1d{0.0, 1.0, 0.0};
+    return r;
+  }
+  // Deterministic initialisation: 1/6, 1/2, 5/6 quantiles of a strided subsample (every
+  // ceil(n / 4096)-th value), refined by Lloyd on that subsample, then Lloyd on all values.
+  const std::size_t stride = std::max<std::size_t>(1, (n + kSubsampleTarget - 1) / kSubsampleTarget);
+  std::vector<double> sub;
+  sub.reserve(n / stride + 1);
+  for (std::size_t i = 0; i < n; i += stride) sub.push_back(values[i]);
+  std::sort(sub.begin(), sub.end());
+  auto quantile = [&](double q) {
+    const auto idx = static_cast<std::size_t>(q * static_cast<double>(sub.size() - 1));
+    return sub[idx];
+  };
+  std::array<double, 3> means = {quantile(1.0 / 6.0), quantile(0.5), quantile(5.0 / 6.0)};
+  std::array<std::size_t, 3> counts{};
+  int it = 0;
+  if (stride > 1) it += lloyd(sub, 1, means, counts, max_iterations);
+  it += lloyd(values, 1, means, counts, max_iterations);
+  std::sort(means.begin(), means.end());
+
+  // Final assignment with the converged means, exact two-pass variance.
+  const double b01 = 0.5 * (means[0] + means[1]);
+  const double b12 = 0.5 * (means[1] + means[2]);
+  std::array<double, 3> ss{};
+  std::array<std::size_t, 3> cnt{};
+  for (const double v : values) {
+    const int k = static_cast<int>(v >= b01) + static_cast<int>(v >= b12);
+    const double d = v - means[k];
+    ss[k] += d * d;
+    ++cnt[k];
+  }
+  for (int k = 0; k < 3; ++k) {
+    r.clusters[k].mean = means[k];
+    r.clusters[k].variance = cnt[k] > 0 ? ss[k] / static_cast<double>(cnt[k]) : 0.0;
+    r.clusters[k].weight = static_cast<double>(cnt[k]) / static_cast<double>(n);
+    r.counts[k] = cnt[k];
+  }
+  r.iterations = it;
+  return r;
+}
+
+SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demonstration> demos,
+                                   const SegmentationParams& params) {
+  if (!(params.eta > 0.0 && params.eta < 1.0)) {
+    throw std::invalid_argument("segmentation eta must lie in (0, 1)");
+  }
+  if (!(params.min_duration >= 0.0)) {
+    throw std::invalid_argument("segmentation min_duration must be >= 0 s");
+  }
+  SegmentationModel model;
+  model.params = params;
+  const std::size_t dof = robot.dof();
+  std::size_t total = 0;
+  for (const auto& d : demos) {
+    if (static_cast<std::size_t>(d.velocity.cols()) != dof) {
+      throw std::invalid_argument("demonstration '" + d.name + "' has " +
+                                  std::to_string(d.velocity.cols()) + " joints, robot has " +
+                                  std::to_string(dof));
+    }
+    total += d.size();
+  }
+  std::vector<double> pool(total);
+  for (std::size_t j = 0; j < dof; ++j) {
+    std::size_t at = 0;
+    for (const auto& d : demos) {
+      const auto col = d.velocity.col(static_cast<Eigen::Index>(j));
+      std::copy(col.data(), col.data() + col.size(), pool.begin() + static_cast<long>(at));
+      at += static_cast<std::size_t>(col.size());
+    }
+    const KMeans1dResult km = kmeans3_1d(pool, params.max_iterations);
+    const double vmax = robot.joints[j].max_velocity;
+    const double floor_speed = params.min_motion_fraction * vmax;
+    // Variance floor keeps densities finite for a joint recorded without noise.
+    const double var_floor = std::pow(1e-4 * vmax, 2);
+
+    // Stationary: the cluster whose mean is nearest zero. Others are positive or negative by the
+    // sign of their mean; two on one side (a joint moving one way only) are pooled; a cluster
+    // slower than the floor is not a motion and joins the stationary class.
+    int s = 0;
+    for (int k = 1; k < 3; ++k) {
+      if (std::abs(km.clusters[k].mean) < std::abs(km.clusters[s].mean)) s = k;
+    }
+    Gaussian1d stat = km.clusters[s];
+    std::size_t n_stat = km.counts[s];
+    Gaussian1d pos{0, 0, 0}, neg{0, 0, 0};
+    std::size_t n_pos = 0, n_neg = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (k == s || km.counts[k] == 0) continue;
+      const Gaussian1d& c = km.clusters[k];
+      if (std::abs(c.mean) < floor_speed) {
+        stat = merge(stat, n_stat, c, km.counts[k]);
+        n_stat += km.counts[k];
+      } else if (c.mean > 0) {
+        pos = n_pos ? merge(pos, n_pos, c, km.counts[k]) : c;
+        n_pos += km.counts[k];
+      } else {
+        neg = n_neg ? merge(neg, n_neg, c, km.counts[k]) : c;
+        n_neg += km.counts[k];
+      }
+    }
+    JointClassModel jm;
+    jm.iterations = km.iterations;
+    stat.variance = std::max(stat.variance, var_floor);
+    if (n_stat == 0) stat = Gaussian1d{0.0, std::max(var_floor, std::pow(floor_speed / 3, 2)), 0};
+    const double stat_sd = std::sqrt(stat.variance);
+    const double weight_floor = 1.0 / static_cast<double>(std::max<std::size_t>(total, 1000));
+    auto synthetic = [&](double sign) {
+      // Stands in for a motion never observed: centred well outside the stationary band so a
+      // live operator moving that way is still recognised.
+      const double m = std::max(2.0 * floor_speed, 4.0 * stat_sd);
+      return Gaussian1d{sign * m, std::pow(0.5 * m, 2), weight_floor};
+    };
+    jm.classes[0] = n_pos ? pos : synthetic(+1.0);
+    jm.synthetic[0] = n_pos == 0;
+    jm.classes[1] = stat;
+    jm.classes[2] = n_neg ? neg : synthetic(-1.0);
+    jm.synthetic[2] = n_neg == 0;
+    for (auto& c : jm.classes) {
+      c.variance = std::max(c.variance, var_floor);
+      c.weight = std::max(c.weight, weight_floor);
+    }
+    model.joints.push_back(jm);
+  }
+  return model;
+}
+
+Motion SegmentationModel::classify(std::size_t joint, double v) const {
+  const JointClassModel& jm = joints[joint];
+  const Gaussian1d& pos = jm.classes[0];
+  const Gaussian1d& neg = jm.classes[2];
+  // Beyond a motion cluster's mean the answer is that motion whatever the tails say.
+  if (v >= pos.mean) return Motion::kPositive;
+  if (v <= neg.mean) return Motion::kNegative;
+  const double l1 = log_density(pos, v);
+  const double l2 = log_density(jm.classes[1], v);
+  const double l3 = log_density(neg, v);
+  // Posterior p2 > eta  <=>  l2 + log((1-eta)/eta) > log(e^l1 + e^l3).
+  const double lhs = l2 + std::log((1.0 - params.eta) / params.eta);
+  const double m = std::max(l1, l3);
+  bool stationary;
+  if (lhs > m + std::numbers::ln2) {
+    stationary = true;
+  } else if (lhs <= m) {
+    stationary = false;
+  } else {
+    stationary = lhs > m + std::log1p(std::exp(std::min(l1, l3) - m));
+  }
+  if (stationary) return Motion::kStationary;
+  return l1 > l3 ? Motion::kPositive : Motion::kNegative;
+}
+
+PrimitiveCode SegmentationModel::classify(const double* velocity) const {
+  PrimitiveCode code = 0;
+  for (std::size_t j = 0; j < joints.size(); ++j) {
+    code |= static_cast<PrimitiveCode>(classify(j, velocity[j])) << (2 * j);
+  }
+  return code;
+}
+
+std::vector<PrimitiveCode> classify_samples(const SegmentationModel& model,
+                                            const Eigen::MatrixXd& velocity) {
+  const auto t = static_cast<std::size_t>(velocity.rows());
+  std::vector<PrimitiveCode> labels(t, 0);
+  for (std::size_t j = 0; j < model.dof(); ++j) {
+    const double* col = velocity.col(static_cast<Eigen::Index>(j)).data();
+    const unsigned shift = static_cast<unsigned>(2 * j);
+    for (std::size_t i = 0; i < t; ++i) {
+      labels[i] |= static_cast<PrimitiveCode>(model.classify(j, col[i])) << shift;
+    }
+  }
+  return labels;
+}
+
+std::vector<Segment> segment_labels(const std::vector<PrimitiveCode>& labels,
+                                    const std::vector<double>& time, double min_duration,
+                                    std::size_t demo_index, const Eigen::MatrixXd& pose) {
+  const std::size_t t = labels.size();
+  std::vector<Segment> out;
+  if (t == 0) return out;
+  const double period = t > 1 ? (time[t - 1] - time[0]) / static_cast<double>(t - 1) : 0.0;
+  auto end_time = [&](std::size_t end) { return end < t ? time[end] : time[t - 1] + period; };
+
+  // Runs as a doubly linked list; short runs are absorbed shortest-first.
+  struct Run {
+    std::size_t begin, end;
+    PrimitiveCode code;
+    long prev, next;
+    bool alive;
+  };
+  std::vector<Run> runs;
+  for (std::size_t i = 0; i < t;) {
+    std::size_t j = i + 1;
+    while (j < t && labels[j] == labels[i]) ++j;
+    const long id = static_cast<long>(runs.size());
+    runs.push_back({i, j, labels[i], id - 1, id + 1, true});
+    i = j;
+  }
+  runs.back().next = -1;
+  // Every joint digit is 1..3 (never 0), so any label's digit count is the joint count.
+  std::size_t dof = 0;
+  for (PrimitiveCode x = labels[0]; x; x >>= 2) ++dof;
+
+  auto duration = [&](const Run& r) { return end_time(r.end) - time[r.begin]; };
+  using Key = std::tuple<double, std::size_t, long>;  // duration, begin, id
+  std::set<Key> queue;
+  if (min_duration > 0.0) {
+    for (long id = 0; id < static_cast<long>(runs.size()); ++id) {
+      if (duration(runs[id]) < min_duration) queue.insert({duration(runs[id]), runs[id].begin, id});
+    }
+  }
+  auto unlink = [&](long id) {
+    Run& r = runs[id];
+    r.alive = false;
+    if (r.prev >= 0) runs[r.prev].next = r.next;
+    if (r.next >= 0) runs[r.next].prev = r.prev;
+  };
+  while (!queue.empty()) {
+    const auto [dur, begin, id] = *queue.begin();
+    queue.erase(queue.begin());
+    (void)begin;
+    Run& r = runs[id];
+    if (!r.alive) continue;
+    if (r.prev < 0 && r.next < 0) break;  // only one run left
+    long target;
+    if (r.prev < 0) {
+      target = r.next;
+    } else if (r.next < 0) {
+      target = r.prev;
+    } else {
+      const Run& a = runs[r.prev];
+      const Run& b = runs[r.next];
+      const std::size_t ga = primitive_agreement(r.code, a.code, dof);
+      const std::size_t gb = primitive_agreement(r.code, b.code, dof);
+      if (ga != gb) {
+        target = ga > gb ? r.prev : r.next;
+      } else {
+        target = duration(b) > duration(a) ? r.next : r.prev;
+      }
+    }
+    Run& tr = runs[target];
+    const double old_target = duration(tr);
+    const std::size_t old_begin = tr.begin;
+    queue.erase({old_target, old_begin, target});
+    if (target == r.prev) {
+      tr.end = r.end;
+    } else {
+      tr.begin = r.begin;
+    }
+    unlink(id);
+    // Equal neighbours coalesce into the target.
+    if (tr.next >= 0 && runs[tr.next].code == tr.code) {
+      const long n = tr.next;
+      queue.erase({duration(runs[n]), runs[n].begin, n});
+      tr.end = runs[n].end;
+      unlink(n);
+    }
+    if (tr.prev >= 0 && runs[tr.prev].code == tr.code) {
+      const long p = tr.prev;
+      queue.erase({duration(runs[p]), runs[p].begin, p});
+      tr.begin = runs[p].begin;
+      unlink(p);
+    }
+    if (duration(tr) < min_duration) queue.insert({duration(tr), tr.begin, target});
+  }
+  for (const auto& r : runs) {
+    if (!r.alive) continue;
+    Segment s;
+    s.demo = demo_index;
+    s.begin = r.begin;
+    s.end = r.end;
+    s.start_time = time[r.begin];
+    s.end_time = r.end < t ? time[r.end] : time[t - 1];
+    s.primitive = r.code;
+    if (pose.rows() > static_cast<Eigen::Index>(r.begin)) {
+      s.start_pose = pose.row(static_cast<Eigen::Index>(r.begin)).transpose();
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<PrimitiveCode> labels_from_segments(const std::vector<Segment>& segments,
+                                                std::size_t size) {
+  std::vector<PrimitiveCode> labels(size, 0);
+  for (const auto& s : segments) {
+    std::fill(labels.begin() + static_cast<long>(s.begin), labels.begin() + static_cast<long>(s.end),
+              s.primitive);
+  }
+  return labels;
+}
+
+std::vector<Segment> segment_demo(const SegmentationModel& model, const Demonstration& demo,
+                                  std::size_t demo_index) {
+  return segment_labels(classify_samples(model, demo.velocity), demo.time,
+                        model.params.min_duration, demo_index, demo.pose);
+}
+
+}  // namespace coteach

@@ -22,7 +22,7 @@ ObjectState to_object_frame(const Pose& pose, const Eigen::Vector3d& object_posi
 std::size_t nearest_object(const Pose& pose, std::span<const TaskObject> objects);
 
 struct DpmirlParams {
-  double lambda = 0.04;        ///< DP-means penalty, squared distance in the scaled state space
+  double lambda = 0.01;        ///< DP-means penalty: squared distance (0.1 m radius) in the scaled state space
   double pitch_weight = 0.1;   ///< [m/rad] pitch scale in the clustering metric
   /// Added to the diagonal of every subgoal covariance: x, y, z [m^2], pitch [rad^2].
   Eigen::Vector4d covariance_floor = Eigen::Vector4d(1e-4, 1e-4, 1e-4, 3e-3);

@@ -1,6 +1,7 @@
 #pragma once
 // Next-primitive accuracy on held-out demonstrations.
 #include <span>
+#include <vector>
 
 #include "coteach/core/policy.hpp"
 
@@ -24,5 +25,51 @@ struct EvaluationResult {
 /// with the primitive the expert executed next.
 EvaluationResult evaluate_next_primitive(const InstructionPolicy& policy, const RobotModel& robot,
                                          std::span<const Demonstration> held_out);
+
+}  // namespace coteach
+
+namespace coteach {
+
+/// Per-sample agreement of predicted primitives with ground-truth labels.
+struct LabelAgreement {
+  std::size_t samples = 0;
+  std::size_t exact = 0;     ///< predicted == truth at the same sample
+  std::size_t tolerant = 0;  ///< same, or, within `tolerance` samples of a ground-truth change,
+                             ///< equal to the truth at some sample of that window
+  double exact_rate() const { return samples ? double(exact) / double(samples) : 0.0; }
+  double tolerant_rate() const { return samples ? double(tolerant) / double(samples) : 0.0; }
+  LabelAgreement& operator+=(const LabelAgreement& o) {
+    samples += o.samples;
+    exact += o.exact;
+    tolerant += o.tolerant;
+    return *this;
+  }
+};
+
+/// pred and truth have equal length. tolerance: samples either side of a ground-truth change
+/// where the onset of a motion is ambiguous (ramps, sensor noise).
+LabelAgreement label_agreement(const std::vector<PrimitiveCode>& pred,
+                               const std::vector<PrimitiveCode>& truth, std::size_t tolerance);
+
+struct CalibrationPoint {
+  double eta = 0.0;
+  double min_duration = 0.0;  ///< [s]
+  LabelAgreement agreement;
+};
+
+struct CalibrationResult {
+  CalibrationPoint best;                ///< highest tolerant agreement; ties: exact, then order
+  std::vector<CalibrationPoint> table;  ///< every grid point, eta-major
+};
+
+/// Chooses eta and the minimum duration on labelled demonstrations: the class Gaussians do not
+/// depend on either, so they are fitted once with `base` and every grid point only re-labels.
+CalibrationResult calibrate_segmentation(const RobotModel& robot,
+                                         std::span<const Demonstration> demos,
+                                         const std::vector<std::vector<PrimitiveCode>>& labels,
+                                         const SegmentationParams& base,
+                                         const std::vector<double>& eta_grid,
+                                         const std::vector<double>& duration_grid,
+                                         std::size_t tolerance);
 
 }  // namespace coteach

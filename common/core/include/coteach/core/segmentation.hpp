@@ -17,7 +17,7 @@ struct SegmentationParams {
   /// Stationary when the posterior p(r_j = 2 | v) exceeds eta (0 < eta < 1).
   double eta = 0.5;
   /// [s] runs shorter than this are merged into a neighbour (chatter suppression); 0 disables.
-  double min_duration = 0.2;
+  double min_duration = 0.08;
   /// A motion cluster whose mean speed is below this fraction of the joint's max velocity is not
   /// a motion: the joint is treated as never moving that way (see docs/algorithms.md).
   double min_motion_fraction = 0.05;

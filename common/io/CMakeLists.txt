@@ -1,0 +1,13 @@
+# File formats: robot description, demonstration CSV, dataset manifest, policy file, atomic writes.
+add_library(coteach_io STATIC
+  src/error.cpp
+  src/atomic_file.cpp
+  src/hash.cpp
+  src/robot_yaml.cpp
+  src/demo_csv.cpp
+  src/manifest.cpp
+  src/policy_yaml.cpp
+)
+target_include_directories(coteach_io PUBLIC include)
+target_link_libraries(coteach_io PUBLIC coteach_core PRIVATE yaml-cpp OpenSSL::Crypto)
+target_sources(coteach_io PRIVATE src/params_yaml.cpp src/labels_csv.cpp)

@@ -1,0 +1,116 @@
+#include "coteach/io/atomic_file.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+namespace coteach::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::runtime_error write_error(const fs::path& path, const std::string& what, int err) {
+  return std::runtime_error("cannot write '" + path.string() + "': " + what + ": " +
+                            std::strerror(err));
+}
+
+fs::path directory_of(const fs::path& path) {
+  fs::path dir = path.parent_path();
+  return dir.empty() ? fs::path(".") : dir;
+}
+
+// Unique within the process (counter) and across processes (pid); the leading dot keeps
+// half-written files out of casual directory listings and globs like *.csv.
+fs::path temp_path_for(const fs::path& path) {
+  static std::atomic<unsigned long> counter{0};
+  const unsigned long n = counter.fetch_add(1);
+  return directory_of(path) /
+         ("." + path.filename().string() + ".tmp." + std::to_string(static_cast<long>(::getpid())) +
+          "." + std::to_string(n));
+}
+
+// Creates the temporary file, writes and fsyncs it. Removes it and throws on failure.
+void write_temp(const fs::path& target, const fs::path& temp, std::string_view content) {
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) throw write_error(target, "cannot create temporary file", errno);
+  const char* data = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      ::unlink(temp.c_str());
+      throw write_error(target, "write failed", err);
+    }
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw write_error(target, "fsync failed", err);
+  }
+  // close() can report a deferred write error (e.g. on network file systems).
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(temp.c_str());
+    throw write_error(target, "close failed", err);
+  }
+}
+
+// Makes the new directory entry durable; a failure here does not undo the write, so it is
+// ignored (some file systems do not support fsync on directories).
+void sync_directory(const fs::path& path) {
+  const int fd = ::open(directory_of(path).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+void write_file_atomic(const fs::path& path, std::string_view content) {
+  const fs::path temp = temp_path_for(path);
+  write_temp(path, temp, content);
+  if (::rename(temp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(temp.c_str());
+    throw write_error(path, "cannot rename temporary file over it", err);
+  }
+  sync_directory(path);
+}
+
+void write_file_new(const fs::path& path, std::string_view content) {
+  const fs::path temp = temp_path_for(path);
+  write_temp(path, temp, content);
+  int rc = ::link(temp.c_str(), path.c_str());
+  int err = rc == 0 ? 0 : errno;
+  if (rc != 0 && err != EEXIST) {
+    // File systems without hard links: renameat2 with RENAME_NOREPLACE gives the same
+    // no-overwrite guarantee.
+    const int link_err = err;
+    rc = ::renameat2(AT_FDCWD, temp.c_str(), AT_FDCWD, path.c_str(), RENAME_NOREPLACE);
+    err = rc == 0 ? 0 : errno;
+    // Not supported either: the link error is the one that explains the failure.
+    if (rc != 0 && (err == EINVAL || err == ENOSYS)) err = link_err;
+  }
+  ::unlink(temp.c_str());  // after link: drops the extra name; after renameat2: already gone
+  if (rc != 0) {
+    if (err == EEXIST) {
+      throw FileExistsError("cannot write '" + path.string() + "': file already exists");
+    }
+    throw write_error(path, "cannot create file", err);
+  }
+  sync_directory(path);
+}
+
+}  // namespace coteach::io

@@ -1,0 +1,391 @@
+#include "coteach/io/demo_csv.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "coteach/io/atomic_file.hpp"
+#include "coteach/io/error.hpp"
+#include "yaml_util.hpp"
+
+namespace coteach::io {
+namespace {
+
+constexpr const char* kPoseColumns[4] = {"ee.x", "ee.y", "ee.z", "ee.pitch"};
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) {
+    s.remove_prefix(1);
+  }
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
+    s.remove_suffix(1);
+  }
+  return s;
+}
+
+bool is_skipped(std::string_view line) {
+  const std::string_view t = trim(line);
+  return t.empty() || t.front() == '#';
+}
+
+// Physical lines of an in-memory text, numbered from 1; '\r' of CRLF files is left to trim().
+class TextLines {
+ public:
+  explicit TextLines(std::string_view text) : text_(text) {}
+
+  bool next(std::string_view& line) {
+    if (pos_ >= text_.size()) return false;
+    const char* begin = text_.data() + pos_;
+    const void* nl = std::memchr(begin, '\n', text_.size() - pos_);
+    const std::size_t len =
+        nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin) : text_.size() - pos_;
+    line = std::string_view(begin, len);
+    pos_ += len + 1;
+    ++number_;
+    return true;
+  }
+  int number() const { return number_; }
+
+ private:
+  std::string_view text_;
+  std::size_t pos_ = 0;
+  int number_ = 0;
+};
+
+// Physical lines of a stream, read in large chunks into one reused buffer: long recordings are
+// parsed without holding the whole file in memory (touching fresh memory is what dominates the
+// cost of reading a big file). A line is valid until the next call.
+class StreamLines {
+ public:
+  StreamLines(std::istream& in, const std::string& source)
+      : in_(in), source_(source), buffer_(1 << 20) {}
+
+  bool next(std::string_view& line) {
+    while (true) {
+      const std::size_t left = end_ - pos_;
+      const void* nl = left ? std::memchr(buffer_.data() + pos_, '\n', left) : nullptr;
+      if (nl || (eof_ && left > 0)) {
+        const std::size_t len =
+            nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - (buffer_.data() + pos_))
+               : left;
+        line = std::string_view(buffer_.data() + pos_, len);
+        pos_ += nl ? len + 1 : len;
+        ++number_;
+        return true;
+      }
+      if (eof_) return false;
+      // Keep the incomplete line, grow only for lines longer than the buffer.
+      std::memmove(buffer_.data(), buffer_.data() + pos_, left);
+      end_ = left;
+      pos_ = 0;
+      if (end_ == buffer_.size()) buffer_.resize(2 * buffer_.size());
+      in_.read(buffer_.data() + end_, static_cast<std::streamsize>(buffer_.size() - end_));
+      const std::streamsize got = in_.gcount();
+      if (in_.bad()) throw InputError(source_, number_ + 1, "", "read error");
+      end_ += static_cast<std::size_t>(got);
+      if (got == 0) eof_ = true;
+    }
+  }
+  int number() const { return number_; }
+
+ private:
+  std::istream& in_;
+  const std::string& source_;
+  std::vector<char> buffer_;
+  std::size_t pos_ = 0;
+  std::size_t end_ = 0;
+  bool eof_ = false;
+  int number_ = 0;
+};
+
+std::vector<std::string> split(std::string_view line) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    out.emplace_back(
+        trim(line.substr(start, comma == std::string_view::npos ? comma : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+[[noreturn]] void fail(const std::string& source, int line, const std::string& field,
+                       const std::string& message) {
+  throw InputError(source, line, field, message);
+}
+
+// What the header says: which column goes where.
+struct Layout {
+  int header_line = 0;
+  std::vector<std::string> header;
+  /// Per column: -1 ignored, 0 time, 1..n positions, n+1..2n velocities, then ee.x..ee.pitch.
+  std::vector<int> slot;
+  bool has_velocity = false;
+  bool has_pose = false;
+};
+
+template <typename Lines>
+Layout read_header(Lines& lines, const std::string& source, const RobotModel& robot) {
+  std::string_view line;
+  bool found = false;
+  while (lines.next(line)) {
+    if (!is_skipped(line)) {
+      found = true;
+      break;
+    }
+  }
+  if (!found) fail(source, 0, "", "no header row (the file is empty or has only comments)");
+
+  Layout layout;
+  layout.header_line = lines.number();
+  layout.header = split(line);
+  const int hl = layout.header_line;
+  std::unordered_map<std::string, std::size_t> column_of;
+  for (std::size_t c = 0; c < layout.header.size(); ++c) {
+    if (layout.header[c].empty()) {
+      fail(source, hl, "", "column " + std::to_string(c + 1) + " has no name");
+    }
+    if (!column_of.emplace(layout.header[c], c).second) {
+      fail(source, hl, layout.header[c], "duplicate column");
+    }
+  }
+  const auto find = [&](const std::string& name) -> long {
+    const auto it = column_of.find(name);
+    return it == column_of.end() ? -1 : static_cast<long>(it->second);
+  };
+
+  layout.slot.assign(layout.header.size(), -1);
+  int next_slot = 0;
+  const auto require = [&](const std::string& name) {
+    const long c = find(name);
+    if (c < 0) fail(source, hl, name, "missing required column");
+    layout.slot[static_cast<std::size_t>(c)] = next_slot++;
+  };
+  require("time");
+  for (const JointSpec& j : robot.joints) require(j.name + ".pos");
+
+  // All-or-none groups: a partial group is almost always a typo, and mixing given and computed
+  // values would silently change what the data means.
+  const auto group = [&](const std::vector<std::string>& names, const std::string& what) {
+    std::size_t present = 0;
+    for (const auto& name : names) present += find(name) >= 0;
+    if (present == 0) return false;
+    for (const auto& name : names) {
+      if (find(name) < 0) {
+        fail(source, hl, name,
+             "missing column: " + what + " columns must be given for all or none");
+      }
+    }
+    for (const auto& name : names) require(name);
+    return true;
+  };
+  std::vector<std::string> vel_names;
+  for (const JointSpec& j : robot.joints) vel_names.push_back(j.name + ".vel");
+  layout.has_velocity = group(vel_names, "velocity (<joint>.vel)");
+  layout.has_pose = group({kPoseColumns[0], kPoseColumns[1], kPoseColumns[2], kPoseColumns[3]},
+                          "end-effector pose (ee.x, ee.y, ee.z, ee.pitch)");
+  return layout;
+}
+
+template <typename Lines>
+std::size_t count_rows(Lines& lines) {
+  std::size_t rows = 0;
+  std::string_view line;
+  while (lines.next(line)) rows += is_skipped(line) ? 0 : 1;
+  return rows;
+}
+
+// Parses the data rows straight into the demonstration's columns (allocated for `rows`).
+template <typename Lines>
+void read_rows(Lines& lines, const Layout& layout, const std::string& source, std::size_t rows,
+               Demonstration& demo) {
+  std::string_view line;
+  while (lines.number() < layout.header_line && lines.next(line)) {
+  }
+  const std::size_t columns = layout.header.size();
+  const auto t = static_cast<Eigen::Index>(rows);
+  const auto n = demo.position.cols();
+  // Destination column (contiguous, Eigen is column-major) of every slot.
+  std::vector<double*> dest(columns, nullptr);
+  for (std::size_t c = 0; c < columns; ++c) {
+    const int s = layout.slot[c];
+    if (s < 0) continue;
+    if (s == 0) {
+      dest[c] = demo.time.data();
+    } else if (s <= n) {
+      dest[c] = demo.position.data() + (s - 1) * t;
+    } else if (layout.has_velocity && s <= 2 * n) {
+      dest[c] = demo.velocity.data() + (s - 1 - n) * t;
+    } else {
+      dest[c] = demo.pose.data() + (s - 1 - (layout.has_velocity ? 2 * n : n)) * t;
+    }
+  }
+
+  std::size_t row = 0;
+  while (lines.next(line)) {
+    if (line.empty() || is_skipped(line)) continue;
+    const int ln = lines.number();
+    if (row == rows) fail(source, ln, "", "the file changed while it was being read");
+    const char* p = line.data();
+    const char* const end = line.data() + line.size();
+    std::size_t col = 0;
+    while (true) {
+      const void* hit = std::memchr(p, ',', static_cast<std::size_t>(end - p));
+      const char* comma = hit ? static_cast<const char*>(hit) : end;
+      if (col >= columns) {
+        std::size_t found = 1;
+        for (const char c : line) found += c == ',';
+        fail(source, ln, "",
+             std::to_string(found) + " fields, but the header has " + std::to_string(columns));
+      }
+      if (double* out = dest[col]) {
+        std::string_view field = trim(std::string_view(p, static_cast<std::size_t>(comma - p)));
+        if (!field.empty() && field.front() == '+') field.remove_prefix(1);
+        double v = 0.0;
+        const auto result = std::from_chars(field.data(), field.data() + field.size(), v);
+        const bool whole = result.ptr == field.data() + field.size();
+        if (result.ec != std::errc() || !whole || !std::isfinite(v)) {
+          const std::string& name = layout.header[col];
+          if (field.empty()) fail(source, ln, name, "empty field");
+          const std::string quoted = "'" + std::string(field) + "'";
+          if (result.ec == std::errc::result_out_of_range && whole) {
+            fail(source, ln, name, quoted + " is out of range");
+          }
+          if (result.ec != std::errc() || !whole) {
+            fail(source, ln, name, quoted + " is not a number");
+          }
+          fail(source, ln, name, quoted + " is not finite");
+        }
+        out[row] = v;
+      }
+      ++col;
+      if (comma == end) break;
+      p = comma + 1;
+    }
+    if (col != columns) {
+      fail(source, ln, layout.header[col],
+           std::to_string(col) + " fields, but the header has " + std::to_string(columns));
+    }
+    if (row > 0 && !(demo.time[row] > demo.time[row - 1])) {
+      fail(source, ln, "time",
+           "time " + detail::format_double(demo.time[row]) + " is not greater than the previous " +
+               detail::format_double(demo.time[row - 1]) + " (time must be strictly increasing)");
+    }
+    ++row;
+  }
+  if (row != rows) fail(source, 0, "", "the file changed while it was being read");
+}
+
+// Two passes over the lines (make_lines() restarts them): the first counts the rows so that the
+// second can parse straight into exactly sized matrices.
+template <typename MakeLines>
+Demonstration parse_lines(MakeLines make_lines, const std::string& source,
+                          const RobotModel& robot) {
+  Layout layout;
+  std::size_t rows = 0;
+  {
+    auto lines = make_lines();
+    layout = read_header(lines, source, robot);
+    rows = count_rows(lines);
+  }
+  Demonstration demo;
+  demo.name = std::filesystem::path(source).stem().string();
+  const auto t = static_cast<Eigen::Index>(rows);
+  const auto dof = static_cast<Eigen::Index>(robot.dof());
+  demo.time.resize(rows);
+  demo.position.resize(t, dof);
+  if (layout.has_velocity) demo.velocity.resize(t, dof);
+  if (layout.has_pose) demo.pose.resize(t, kPoseDim);
+  {
+    auto lines = make_lines();
+    read_rows(lines, layout, source, rows, demo);
+  }
+  if (rows < 3) {
+    fail(source, 0, "time",
+         "only " + std::to_string(rows) + " samples; a demonstration needs at least 3");
+  }
+  if (!layout.has_velocity) demo.velocity = central_differences(demo.time, demo.position);
+  if (!layout.has_pose) demo.pose = poses_from_positions(robot, demo.position);
+  return demo;
+}
+
+void append_number(std::string& out, double v) {
+  char buf[32];
+  // Same text as printf("%.9g"), but independent of the C locale.
+  const auto result = std::to_chars(buf, buf + sizeof(buf), v, std::chars_format::general, 9);
+  out.append(buf, result.ptr);
+}
+
+}  // namespace
+
+Demonstration parse_demo_csv(std::istream& in, const std::string& source_name,
+                             const RobotModel& robot) {
+  // A stream may not be seekable, so keep its text for the second pass.
+  std::string content;
+  char buffer[1 << 16];
+  while (in.read(buffer, sizeof(buffer)) || in.gcount() > 0) {
+    content.append(buffer, static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) throw InputError(source_name, 0, "", "read error");
+  return parse_lines([&] { return TextLines(content); }, source_name, robot);
+}
+
+Demonstration load_demo_csv(const std::filesystem::path& path, const RobotModel& robot) {
+  const std::string source = path.string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(source, 0, "", "cannot open file");
+  return parse_lines(
+      [&] {
+        in.clear();
+        in.seekg(0);
+        return StreamLines(in, source);
+      },
+      source, robot);
+}
+
+void write_demo_csv(const std::filesystem::path& path, const Demonstration& demo,
+                    const RobotModel& robot) {
+  const auto t = static_cast<Eigen::Index>(demo.size());
+  const auto n = static_cast<Eigen::Index>(robot.dof());
+  if (demo.position.rows() != t || demo.position.cols() != n || demo.velocity.rows() != t ||
+      demo.velocity.cols() != n || demo.pose.rows() != t || demo.pose.cols() != kPoseDim) {
+    throw std::invalid_argument("write_demo_csv: demonstration '" + demo.name +
+                                "' does not match robot '" + robot.name + "' (" +
+                                std::to_string(n) + " joints, " + std::to_string(t) +
+                                " samples): position, velocity and pose sizes differ");
+  }
+  std::string out;
+  out += "time";
+  for (const JointSpec& j : robot.joints) out += "," + j.name + ".pos";
+  for (const JointSpec& j : robot.joints) out += "," + j.name + ".vel";
+  for (const char* c : kPoseColumns) out += std::string(",") + c;
+  out += "\n";
+  out.reserve(out.size() + static_cast<std::size_t>(t) * static_cast<std::size_t>(2 * n + 5) * 14);
+  for (Eigen::Index i = 0; i < t; ++i) {
+    append_number(out, demo.time[static_cast<std::size_t>(i)]);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      out += ',';
+      append_number(out, demo.position(i, j));
+    }
+    for (Eigen::Index j = 0; j < n; ++j) {
+      out += ',';
+      append_number(out, demo.velocity(i, j));
+    }
+    for (Eigen::Index k = 0; k < kPoseDim; ++k) {
+      out += ',';
+      append_number(out, demo.pose(i, k));
+    }
+    out += '\n';
+  }
+  write_file_atomic(path, out);
+}
+
+}  // namespace coteach::io

@@ -1,0 +1,167 @@
+#include "coteach/io/params_yaml.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "coteach/io/error.hpp"
+#include "params_section.hpp"
+
+namespace coteach::io {
+namespace detail {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Range {
+  double lo;
+  bool lo_open;
+  double hi;
+  bool hi_open;
+  bool contains(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi) && !std::isnan(v);
+  }
+  std::string text() const {
+    return std::string(lo_open ? "(" : "[") + format_double(lo) + ", " +
+           (std::isinf(hi) ? std::string("inf") : format_double(hi)) + (hi_open ? ")" : "]");
+  }
+};
+
+// The one table of parameter ranges, used for files and for command-line values alike.
+constexpr Range kEta{0.0, true, 1.0, true};
+constexpr Range kMinDuration{0.0, false, kInf, true};
+constexpr Range kFraction{0.0, false, 1.0, true};
+constexpr Range kPositive{0.0, true, kInf, true};
+constexpr Range kNonNegative{0.0, false, kInf, true};
+constexpr Range kProbability{0.0, false, 1.0, false};
+
+void check(const std::string& source, const std::string& field, double v, const Range& range) {
+  if (!range.contains(v)) {
+    throw InputError(source, 0, field, "must be in " + range.text() + ", found " +
+                                           format_double(v));
+  }
+}
+
+// Reads `key` of `map` into `value` when present (or required).
+class ParamReader {
+ public:
+  ParamReader(const Reader& r, bool require_all) : r_(r), require_all_(require_all) {}
+
+  std::optional<Node> node(const Node& map, const char* key) const {
+    if (require_all_) return r_.get(map, key);
+    return r_.find(map, key);
+  }
+  void number(const Node& map, const char* key, const Range& range, double& value) const {
+    if (const auto n = node(map, key)) {
+      const double v = r_.number(*n);
+      if (!range.contains(v)) r_.fail(*n, "must be in " + range.text() + ", found " + n->node.Scalar());
+      value = v;
+    }
+  }
+  void integer(const Node& map, const char* key, int& value) const {
+    if (const auto n = node(map, key)) {
+      const std::int64_t v = r_.integer(*n);
+      if (v < 1 || v > 1000000) r_.fail(*n, "must be an integer in [1, 1000000]");
+      value = static_cast<int>(v);
+    }
+  }
+  const Reader& r_;
+  bool require_all_;
+};
+
+}  // namespace
+
+void write_params(std::string& out, const PolicyParams& q, int indent) {
+  const std::string i0(static_cast<std::size_t>(indent), ' ');
+  const std::string i1 = i0 + "  ";
+  out += i0 + "segmentation:\n";
+  out += i1 + "eta: " + format_double(q.segmentation.eta) + "\n";
+  out += i1 + "min_duration: " + format_double(q.segmentation.min_duration) + "\n";
+  out += i1 + "min_motion_fraction: " + format_double(q.segmentation.min_motion_fraction) + "\n";
+  out += i1 + "max_iterations: " + std::to_string(q.segmentation.max_iterations) + "\n";
+  out += i0 + "dpmirl:\n";
+  out += i1 + "lambda: " + format_double(q.dpmirl.lambda) + "\n";
+  out += i1 + "pitch_weight: " + format_double(q.dpmirl.pitch_weight) + "\n";
+  out += i1 + "covariance_floor: " + flow_vector(q.dpmirl.covariance_floor) + "\n";
+  out += i1 + "max_iterations: " + std::to_string(q.dpmirl.max_iterations) + "\n";
+  out += i0 + "smoothing: " + format_double(q.smoothing) + "\n";
+  out += i0 + "error_probability: " + format_double(q.error_probability) + "\n";
+  out += i0 + "gate_mahalanobis2: " + format_double(q.gate_mahalanobis2) + "\n";
+}
+
+PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
+  PolicyParams p;
+  const ParamReader pr(r, require_all);
+  auto keys = [&](const Node& m, std::initializer_list<std::string_view> k) {
+    if (require_all) {
+      r.check_keys(m, k);
+    } else {
+      r.check_keys(m, {}, k);
+    }
+  };
+  keys(map, {"segmentation", "dpmirl", "smoothing", "error_probability", "gate_mahalanobis2"});
+  if (const auto seg = pr.node(map, "segmentation")) {
+    keys(*seg, {"eta", "min_duration", "min_motion_fraction", "max_iterations"});
+    pr.number(*seg, "eta", kEta, p.segmentation.eta);
+    pr.number(*seg, "min_duration", kMinDuration, p.segmentation.min_duration);
+    pr.number(*seg, "min_motion_fraction", kFraction, p.segmentation.min_motion_fraction);
+    pr.integer(*seg, "max_iterations", p.segmentation.max_iterations);
+  }
+  if (const auto dp = pr.node(map, "dpmirl")) {
+    keys(*dp, {"lambda", "pitch_weight", "covariance_floor", "max_iterations"});
+    pr.number(*dp, "lambda", kPositive, p.dpmirl.lambda);
+    pr.number(*dp, "pitch_weight", kPositive, p.dpmirl.pitch_weight);
+    if (const auto floor = pr.node(*dp, "covariance_floor")) {
+      p.dpmirl.covariance_floor = r.vector(*floor, 4);
+      for (std::size_t i = 0; i < 4; ++i) {
+        if (!(p.dpmirl.covariance_floor[static_cast<Eigen::Index>(i)] > 0.0)) {
+          r.fail(r.at(*floor, i), "must be greater than 0 (it keeps covariances invertible)");
+        }
+      }
+    }
+    pr.integer(*dp, "max_iterations", p.dpmirl.max_iterations);
+  }
+  pr.number(map, "smoothing", kNonNegative, p.smoothing);
+  pr.number(map, "error_probability", kProbability, p.error_probability);
+  pr.number(map, "gate_mahalanobis2", kPositive, p.gate_mahalanobis2);
+  return p;
+}
+
+}  // namespace detail
+
+PolicyParams parse_policy_params(const std::string& yaml_text, const std::string& source_name) {
+  const detail::Reader r(source_name);
+  const detail::Node root = r.parse(yaml_text);
+  r.expect_map(root);
+  return detail::read_params(r, root, false);
+}
+
+PolicyParams load_policy_params(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), 0, "", "cannot open file");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return parse_policy_params(s.str(), path.string());
+}
+
+std::string policy_params_to_yaml(const PolicyParams& params) {
+  std::string out = "# coteach training parameters (docs/config.md)\n";
+  detail::write_params(out, params, 0);
+  return out;
+}
+
+void validate_policy_params(const PolicyParams& p, const std::string& source) {
+  using detail::check;
+  check(source, "segmentation.eta", p.segmentation.eta, detail::kEta);
+  check(source, "segmentation.min_duration", p.segmentation.min_duration, detail::kMinDuration);
+  check(source, "segmentation.min_motion_fraction", p.segmentation.min_motion_fraction,
+        detail::kFraction);
+  check(source, "dpmirl.lambda", p.dpmirl.lambda, detail::kPositive);
+  check(source, "dpmirl.pitch_weight", p.dpmirl.pitch_weight, detail::kPositive);
+  check(source, "smoothing", p.smoothing, detail::kNonNegative);
+  check(source, "error_probability", p.error_probability, detail::kProbability);
+  check(source, "gate_mahalanobis2", p.gate_mahalanobis2, detail::kPositive);
+}
+
+}  // namespace coteach::io

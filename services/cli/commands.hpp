@@ -1,0 +1,56 @@
+#pragma once
+// Subcommands of the offline `coteach` command. Each returns the process exit code; bad input
+// surfaces as coteach::io::InputError (exit 2), anything else as std::exception (exit 1).
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coteach/core/policy.hpp"
+
+namespace coteach::cli {
+
+struct SimulateArgs {
+  std::size_t demos = 6;
+  std::uint64_t seed = 1;
+  std::size_t cycles = 5;
+  double position_noise = 0.002;  ///< [rad]
+  double velocity_noise = 0.02;   ///< [rad/s]
+  std::filesystem::path robot;    ///< robot description (default: config/robots/excavator.yaml)
+  std::filesystem::path out;
+};
+int simulate(const SimulateArgs& args);
+
+/// Overrides on top of the defaults or a --config file, from command-line flags.
+struct ParamOverrides {
+  std::optional<std::filesystem::path> config;
+  std::optional<double> eta, min_duration, lambda, pitch_weight, smoothing;
+};
+PolicyParams resolve_params(const ParamOverrides& o);
+
+int segment(const std::filesystem::path& manifest, const std::filesystem::path& out,
+            const ParamOverrides& params);
+int train(const std::filesystem::path& manifest, const std::filesystem::path& out,
+          const ParamOverrides& params);
+int instruct(const std::filesystem::path& policy, const std::filesystem::path& manifest,
+             const std::string& pattern, const std::optional<std::filesystem::path>& out);
+int evaluate(const std::filesystem::path& policy, const std::filesystem::path& manifest, bool json);
+int inspect(const std::filesystem::path& policy, bool json);
+
+struct CalibrateArgs {
+  std::filesystem::path manifest;
+  std::string labels_suffix = ".labels.csv";  ///< label file = CSV stem + suffix, beside it
+  std::vector<double> eta_grid;               ///< empty: 0.05, 0.10, ..., 0.95
+  std::vector<double> duration_grid;          ///< empty: 0, 0.04, ..., 0.40 s
+  std::size_t tolerance = 2;                  ///< samples
+  bool json = false;
+  std::optional<std::filesystem::path> out;   ///< write the chosen parameters as a config file
+  ParamOverrides params;
+};
+int calibrate(const CalibrateArgs& args);
+
+/// config/ of the installation: $COTEACH_CONFIG_DIR, else the source tree's config/.
+std::filesystem::path config_dir();
+
+}  // namespace coteach::cli

@@ -1,0 +1,177 @@
+// The whole offline pipeline on simulator data with ground truth: segmentation agreement,
+// subgoal recovery, next-primitive accuracy against the no-subgoal baseline, determinism, and
+// robots with other joint counts.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "coteach/core/evaluation.hpp"
+#include "coteach/core/inference.hpp"
+#include "coteach/core/policy.hpp"
+#include "coteach/io/policy_yaml.hpp"
+#include "coteach/io/robot_yaml.hpp"
+#include "coteach/sim/scripted_expert.hpp"
+
+namespace coteach {
+namespace {
+
+const std::filesystem::path kRobots = std::filesystem::path(COTEACH_SOURCE_DIR) / "config/robots";
+
+std::vector<Demonstration> demos_of(const sim::SimulatedDataset& ds) {
+  std::vector<Demonstration> out;
+  for (const auto& d : ds.demos) out.push_back(d.demo);
+  return out;
+}
+
+class TruckLoading : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    robot_ = new RobotModel(io::load_robot(kRobots / "excavator.yaml"));
+    sim::SimOptions train;
+    train.demos = 6;
+    train.seed = 1;
+    train_ = new sim::SimulatedDataset(sim::simulate_truck_loading(*robot_, train));
+    sim::SimOptions held;
+    held.demos = 4;
+    held.seed = 1001;
+    held_ = new sim::SimulatedDataset(sim::simulate_truck_loading(*robot_, held));
+    policy_ = new InstructionPolicy(train_policy(*robot_, demos_of(*train_), PolicyParams{}));
+    policy_->robot_hash = io::robot_hash(*robot_);
+  }
+  static void TearDownTestSuite() {
+    delete policy_;
+    delete held_;
+    delete train_;
+    delete robot_;
+  }
+  static RobotModel* robot_;
+  static sim::SimulatedDataset* train_;
+  static sim::SimulatedDataset* held_;
+  static InstructionPolicy* policy_;
+};
+RobotModel* TruckLoading::robot_ = nullptr;
+sim::SimulatedDataset* TruckLoading::train_ = nullptr;
+sim::SimulatedDataset* TruckLoading::held_ = nullptr;
+InstructionPolicy* TruckLoading::policy_ = nullptr;
+
+// Per-sample agreement of the final segmentation with the simulator's true primitives, at the
+// default noise. Samples within 2 samples (80 ms) of a true change count when the prediction
+// equals the truth somewhere in that window (see docs/algorithms.md, section 5).
+TEST_F(TruckLoading, SegmentationAgreesWithGroundTruth) {
+  LabelAgreement total;
+  for (const auto& d : train_->demos) {
+    const auto segs = segment_demo(policy_->segmentation, d.demo, 0);
+    total += label_agreement(labels_from_segments(segs, d.demo.size()), d.true_primitive, 2);
+  }
+  RecordProperty("exact", std::to_string(total.exact_rate()));
+  RecordProperty("tolerant", std::to_string(total.tolerant_rate()));
+  std::printf("primitive agreement: exact %.4f, within 2 samples of a change %.4f (%zu samples)\n",
+              total.exact_rate(), total.tolerant_rate(), total.samples);
+  EXPECT_GE(total.tolerant_rate(), 0.97);
+}
+
+// Every ground-truth subgoal (where a phase starts, averaged over its cycles) is recovered: some
+// learned subgoal on the same object has its mean inside the cloud of that phase's actual start
+// poses, i.e. within 2 standard deviations of the ground-truth mean per component (floors 1 cm and
+// 0.05 rad). The spread comes from the expert's per-cycle jitter and timing, so this is the region
+// in which the expert really began the phase; neighbouring phases start outside it.
+TEST_F(TruckLoading, RecoversEveryGroundTruthSubgoal) {
+  const auto truth = sim::ground_truth_subgoals(*train_);
+  ASSERT_EQ(truth.size(), sim::truck_loading_phases().size());
+  for (const auto& gt : truth) {
+    bool recovered = false;
+    for (const auto& g : policy_->subgoals) {
+      if (policy_->object_names[g.object] != gt.object) continue;
+      bool inside = true;
+      for (int d = 0; d < 4; ++d) {
+        const double tol = std::max(2.0 * gt.stddev[d], d == 3 ? 0.05 : 0.01);
+        inside = inside && std::abs(g.mean[d] - gt.mean[d]) <= tol;
+      }
+      recovered = recovered || inside;
+    }
+    EXPECT_TRUE(recovered) << gt.object << "/" << gt.phase << " mean " << gt.mean.transpose()
+                           << " sd " << gt.stddev.transpose();
+  }
+  // Far fewer subgoals than segments: DPMIRL summarises, it does not memorise.
+  EXPECT_LT(policy_->subgoal_count() * 10, policy_->summary.segments);
+}
+
+TEST_F(TruckLoading, SubgoalPolicyBeatsNoSubgoalBaselineOnHeldOutSeeds) {
+  const EvaluationResult r = evaluate_next_primitive(*policy_, *robot_, demos_of(*held_));
+  std::printf("next-primitive top-1: policy %.3f, baseline %.3f; top-3: %.3f vs %.3f (%zu)\n",
+              r.policy.top1_rate(), r.baseline.top1_rate(), r.policy.top3_rate(),
+              r.baseline.top3_rate(), r.policy.boundaries);
+  ASSERT_GT(r.policy.boundaries, 100u);
+  EXPECT_GT(r.policy.top1_rate(), r.baseline.top1_rate());
+  EXPECT_GE(r.policy.top3_rate(), r.baseline.top3_rate());
+}
+
+TEST_F(TruckLoading, TrainingIsDeterministic) {
+  InstructionPolicy again = train_policy(*robot_, demos_of(*train_), PolicyParams{});
+  again.robot_hash = io::robot_hash(*robot_);
+  EXPECT_EQ(io::policy_to_yaml(again), io::policy_to_yaml(*policy_));
+}
+
+TEST_F(TruckLoading, ExpertReplayIsRarelyErroneousAndInstructionsDoNotFlicker) {
+  Instructor ins(*policy_, *robot_, "iso");
+  std::size_t actions = 0, erroneous = 0, changes = 0, boundaries = 0;
+  for (const auto& d : held_->demos) {
+    ins.reset(d.demo.objects);
+    bool prev_err = false;
+    PrimitiveCode prev_current = 0;
+    for (std::size_t i = 0; i < d.demo.size(); ++i) {
+      const Eigen::VectorXd v = d.demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
+      const Instruction& out =
+          ins.step(d.demo.time[i], v.data(), d.demo.pose.row(static_cast<Eigen::Index>(i)).transpose());
+      if (out.current != prev_current) ++actions;
+      prev_current = out.current;
+      if (out.erroneous && !prev_err) ++erroneous;
+      prev_err = out.erroneous;
+      changes += out.changed ? 1 : 0;
+    }
+    boundaries += segment_demo(policy_->segmentation, d.demo, 0).size();
+  }
+  std::printf("expert replay: %zu actions, %zu erroneous, %zu instruction changes, %zu segments\n",
+              actions, erroneous, changes, boundaries);
+  // An expert is the reference: at most 5 % of its actions may look erroneous.
+  EXPECT_LE(erroneous * 20, actions);
+  // No flicker: the instruction changes at most about once per segment.
+  EXPECT_LE(changes, boundaries + boundaries / 5);
+}
+
+// The same binaries and code with 2-joint and 6-joint robot descriptions.
+class OtherRobots : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(OtherRobots, TrainsInstructsAndEvaluatesEndToEnd) {
+  const RobotModel robot = io::load_robot(kRobots / GetParam());
+  // The generic task (which joints move, the waypoints) is fixed by the seed; demos 4 and 5 are
+  // held out (their object placement and timing differ from the first four).
+  sim::SimOptions opts;
+  opts.demos = 6;
+  opts.seed = 5;
+  sim::SimulatedDataset train = sim::simulate_generic(robot, opts);
+  sim::SimulatedDataset held = train;
+  train.demos.resize(4);
+  held.demos.erase(held.demos.begin(), held.demos.begin() + 4);
+  InstructionPolicy p = train_policy(robot, demos_of(train), PolicyParams{});
+  p.robot_hash = io::robot_hash(robot);
+  EXPECT_EQ(p.dof, robot.dof());
+  EXPECT_GE(p.subgoal_count(), 2u);
+  EXPECT_GE(p.primitive_count(), 4u);
+  const InstructionPolicy loaded = io::parse_policy(io::policy_to_yaml(p), "mem", &robot);
+  const EvaluationResult r = evaluate_next_primitive(loaded, robot, demos_of(held));
+  EXPECT_GT(r.policy.boundaries, 10u);
+  EXPECT_GE(r.policy.top3_rate(), 0.5);
+  LabelAgreement total;
+  for (const auto& d : train.demos) {
+    const auto segs = segment_demo(p.segmentation, d.demo, 0);
+    total += label_agreement(labels_from_segments(segs, d.demo.size()), d.true_primitive, 2);
+  }
+  EXPECT_GE(total.tolerant_rate(), 0.95) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(Descriptions, OtherRobots,
+                         ::testing::Values("wheel_loader.yaml", "arm6.yaml"));
+
+}  // namespace
+}  // namespace coteach

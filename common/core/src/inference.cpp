@@ -16,7 +16,10 @@ constexpr double kHysteresis = 1.3862943611198906;  // log(4)
 
 Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
                        const std::string& pattern)
-    : policy_(policy), robot_(robot), pattern_(robot.find_pattern(pattern)) {
+    : policy_(policy),
+      robot_(robot),
+      pattern_(robot.find_pattern(pattern)),
+      classifier_(policy.segmentation) {
   if (!pattern_) throw std::invalid_argument("robot '" + robot.name + "' has no control pattern '" +
                                              pattern + "'");
   if (policy.dof != robot.dof() || policy.segmentation.dof() != robot.dof()) {
@@ -125,7 +128,7 @@ const Instruction& Instructor::step(double time, const double* velocity, const P
   const PrimitiveCode before = out_.instructed;
   const bool had_instruction = started_;
   out_.time = time;
-  out_.raw = policy_.segmentation.classify(velocity);
+  out_.raw = classifier_.classify(velocity);
 
   // Debounce: a primitive is accepted once it has lasted min_duration (k samples last k periods).
   bool current_changed = false;

@@ -15,42 +15,198 @@ constexpr std::size_t kSubsampleTarget = 4096;
 
 struct Accumulator {
   std::array<double, 3> sum{};
+  std::array<double, 3> squares{};
   std::array<std::size_t, 3> count{};
 };
 
-// One Lloyd assignment + update pass over `values` (1-D: nearest mean = interval between
-// midpoints). Returns the per-cluster sums and counts.
-Accumulator lloyd_pass(std::span<const double> values, std::size_t stride,
+struct Totals {
+  double sum = 0.0;
+  double squares = 0.0;
+};
+
+// Four independent lanes of accumulators keep the adds free of loop-carried dependencies; the
+// fixed lane order keeps results deterministic.
+constexpr int kLanes = 4;
+
+Totals totals(std::span<const double> values) {
+  std::array<double, kLanes> s{}, q{};
+  const std::size_t n = values.size();
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    for (int l = 0; l < kLanes; ++l) {
+      const double v = values[i + static_cast<std::size_t>(l)];
+      s[l] += v;
+      q[l] += v * v;
+    }
+  }
+  for (; i < n; ++i) {
+    s[0] += values[i];
+    q[0] += values[i] * values[i];
+  }
+  Totals t;
+  for (int l = 0; l < kLanes; ++l) {
+    t.sum += s[l];
+    t.squares += q[l];
+  }
+  return t;
+}
+
+// One Lloyd assignment + update pass (1-D: the nearest mean is decided by the two midpoints).
+// Only the outer clusters are accumulated; the middle one is the totals minus those.
+Accumulator lloyd_pass(std::span<const double> values, const Totals& total,
                        const std::array<double, 3>& means) {
   const double b01 = 0.5 * (means[0] + means[1]);
   const double b12 = 0.5 * (means[1] + means[2]);
+  std::array<double, kLanes> s0{}, s2{}, q0{}, q2{};
+  std::array<std::size_t, kLanes> c0{}, c2{};
+  const std::size_t n = values.size();
+  auto add = [&](int l, double v) {
+    const bool lo = v < b01;
+    const bool hi = v >= b12;
+    const double vl = lo ? v : 0.0;
+    const double vh = hi ? v : 0.0;
+    s0[l] += vl;
+    q0[l] += vl * vl;
+    c0[l] += lo;
+    s2[l] += vh;
+    q2[l] += vh * vh;
+    c2[l] += hi;
+  };
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    for (int l = 0; l < kLanes; ++l) add(l, values[i + static_cast<std::size_t>(l)]);
+  }
+  for (; i < n; ++i) add(0, values[i]);
   Accumulator acc;
-  for (std::size_t i = 0; i < values.size(); i += stride) {
-    const double v = values[i];
-    const int k = static_cast<int>(v >= b01) + static_cast<int>(v >= b12);
-    acc.sum[k] += v;
-    ++acc.count[k];
+  for (int l = 0; l < kLanes; ++l) {
+    acc.sum[0] += s0[l];
+    acc.squares[0] += q0[l];
+    acc.count[0] += c0[l];
+    acc.sum[2] += s2[l];
+    acc.squares[2] += q2[l];
+    acc.count[2] += c2[l];
+  }
+  acc.count[1] = n - acc.count[0] - acc.count[2];
+  acc.sum[1] = total.sum - acc.sum[0] - acc.sum[2];
+  acc.squares[1] = total.squares - acc.squares[0] - acc.squares[2];
+  return acc;
+}
+
+// Lloyd iterations until the partition stops changing. In 1-D the clusters are intervals of the
+// sorted values, so equal counts on two passes mean an equal partition. Returns the last pass.
+Accumulator lloyd(std::span<const double> values, std::array<double, 3>& means, int& iterations,
+                  int max_iterations) {
+  const Totals total = totals(values);
+  std::array<std::size_t, 3> previous = {std::numeric_limits<std::size_t>::max(), 0, 0};
+  Accumulator acc;
+  for (int it = 0; it < max_iterations; ++it) {
+    ++iterations;
+    acc = lloyd_pass(values, total, means);
+    for (int k = 0; k < 3; ++k) {
+      if (acc.count[k] > 0) means[k] = acc.sum[k] / static_cast<double>(acc.count[k]);
+    }
+    if (acc.count == previous) break;
+    previous = acc.count;
   }
   return acc;
 }
 
-// Lloyd iterations until the partition stops changing. In 1-D the clusters are contiguous
-// intervals of the sorted values, so equal counts on two passes mean an equal partition.
-int lloyd(std::span<const double> values, std::size_t stride, std::array<double, 3>& means,
-          std::array<std::size_t, 3>& counts, int max_iterations) {
-  int it = 0;
-  std::array<std::size_t, 3> previous = {std::numeric_limits<std::size_t>::max(), 0, 0};
-  while (it < max_iterations) {
-    ++it;
-    const Accumulator acc = lloyd_pass(values, stride, means);
-    for (int k = 0; k < 3; ++k) {
-      if (acc.count[k] > 0) means[k] = acc.sum[k] / static_cast<double>(acc.count[k]);
+// Values near one boundary, sorted, with prefix sums: moving the boundary inside the window
+// changes the outer clusters' sums by a contiguous run of these values.
+struct BoundaryWindow {
+  double lo = 0.0, hi = 0.0;  // the window [lo, hi)
+  std::vector<double> v;
+  std::vector<double> sum, squares;  // prefix sums, size v.size() + 1
+
+  void finish() {
+    std::sort(v.begin(), v.end());
+    sum.assign(v.size() + 1, 0.0);
+    squares.assign(v.size() + 1, 0.0);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      sum[i + 1] = sum[i] + v[i];
+      squares[i + 1] = squares[i] + v[i] * v[i];
     }
-    counts = acc.count;
-    if (counts == previous) break;
-    previous = counts;
   }
-  return it;
+  std::size_t rank(double x) const {
+    return static_cast<std::size_t>(std::lower_bound(v.begin(), v.end(), x) - v.begin());
+  }
+  // Count, sum and sum of squares of the window values in [a, b), a <= b, both inside the window.
+  void range(double a, double b, std::size_t& n, double& s, double& q) const {
+    const std::size_t i = rank(a), j = rank(b);
+    n = j - i;
+    s = sum[j] - sum[i];
+    q = squares[j] - squares[i];
+  }
+};
+
+// Lloyd on all values. Near convergence only a few values change cluster per pass, so after a
+// full pass the values within a window around each boundary are kept sorted, and while the
+// boundaries stay inside their windows a pass is O(log n): the reference sums adjusted by the
+// values the boundary swept over. The partition is exactly the full pass's (v < b01 -> 0,
+// v >= b12 -> 2); a boundary leaving its window triggers a full pass again.
+Accumulator lloyd_full(std::span<const double> values, std::array<double, 3>& means,
+                       int& iterations, int max_iterations) {
+  const Totals total = totals(values);
+  std::array<std::size_t, 3> previous = {std::numeric_limits<std::size_t>::max(), 0, 0};
+  Accumulator acc;
+  auto update = [&](const Accumulator& a) {
+    ++iterations;
+    for (int k = 0; k < 3; ++k) {
+      if (a.count[k] > 0) means[k] = a.sum[k] / static_cast<double>(a.count[k]);
+    }
+    const bool done = a.count == previous;
+    previous = a.count;
+    return done;
+  };
+  while (iterations < max_iterations) {
+    const double b01 = 0.5 * (means[0] + means[1]);
+    const double b12 = 0.5 * (means[1] + means[2]);
+    const Accumulator ref = lloyd_pass(values, total, means);
+    acc = ref;
+    if (update(ref)) return acc;
+    BoundaryWindow w01, w12;
+    const double h01 = 0.05 * (means[1] - means[0]);
+    const double h12 = 0.05 * (means[2] - means[1]);
+    w01.lo = b01 - h01;
+    w01.hi = b01 + h01;
+    w12.lo = b12 - h12;
+    w12.hi = b12 + h12;
+    for (const double v : values) {
+      if (v >= w01.lo && v < w01.hi) w01.v.push_back(v);
+      if (v >= w12.lo && v < w12.hi) w12.v.push_back(v);
+    }
+    w01.finish();
+    w12.finish();
+    while (iterations < max_iterations) {
+      const double c01 = 0.5 * (means[0] + means[1]);
+      const double c12 = 0.5 * (means[1] + means[2]);
+      if (!(c01 >= w01.lo && c01 < w01.hi && c12 >= w12.lo && c12 < w12.hi)) break;
+      acc = ref;
+      std::size_t n;
+      double sm, sq;
+      // cluster 0 = values < c01
+      if (c01 >= b01) {
+        w01.range(b01, c01, n, sm, sq);
+        acc.count[0] += n, acc.sum[0] += sm, acc.squares[0] += sq;
+      } else {
+        w01.range(c01, b01, n, sm, sq);
+        acc.count[0] -= n, acc.sum[0] -= sm, acc.squares[0] -= sq;
+      }
+      // cluster 2 = values >= c12
+      if (c12 <= b12) {
+        w12.range(c12, b12, n, sm, sq);
+        acc.count[2] += n, acc.sum[2] += sm, acc.squares[2] += sq;
+      } else {
+        w12.range(b12, c12, n, sm, sq);
+        acc.count[2] -= n, acc.sum[2] -= sm, acc.squares[2] -= sq;
+      }
+      acc.count[1] = values.size() - acc.count[0] - acc.count[2];
+      acc.sum[1] = total.sum - acc.sum[0] - acc.sum[2];
+      acc.squares[1] = total.squares - acc.squares[0] - acc.squares[2];
+      if (update(acc)) return acc;
+    }
+  }
+  return acc;
 }
 
 Gaussian1d merge(const Gaussian1d& a, std::size_t na, const Gaussian1d& b, std::size_t nb) {
@@ -66,12 +222,6 @@ Gaussian1d merge(const Gaussian1d& a, std::size_t na, const Gaussian1d& b, std::
   return g;
 }
 
-double log_density(const Gaussian1d& g, double v) {
-  const double d = v - g.mean;
-  return std::log(g.weight) - 0.5 * std::log(2.0 * std::numbers::pi * g.variance) -
-         d * d / (2.0 * g.variance);
-}
-
 }  // namespace
 
 KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations) {
@@ -81,42 +231,43 @@ KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations) {
     for (auto& c : r.clusters) c = Gaussian1d{0.0, 1.0, 0.0};
     return r;
   }
-  // Deterministic initialisation: 1/6, 1/2, 5/6 quantiles of a strided subsample (every
-  // ceil(n / 4096)-th value), refined by Lloyd on that subsample, then Lloyd on all values.
-  const std::size_t stride = std::max<std::size_t>(1, (n + kSubsampleTarget - 1) / kSubsampleTarget);
-  std::vector<double> sub;
-  sub.reserve(n / stride + 1);
-  for (std::size_t i = 0; i < n; i += stride) sub.push_back(values[i]);
-  std::sort(sub.begin(), sub.end());
+  // Deterministic initialisation: the 1/6, 1/2, 5/6 quantiles of a strided subsample (every
+  // ceil(n / 4096)-th value). Lloyd then runs on subsamples 16 times denser each time and finally
+  // on all values: each level starts close to its fixed point, so the full data needs few passes.
+  auto strided = [&](std::size_t stride) {
+    std::vector<double> sub;
+    sub.reserve(n / stride + 1);
+    for (std::size_t i = 0; i < n; i += stride) sub.push_back(values[i]);
+    return sub;
+  };
+  std::size_t stride = std::max<std::size_t>(1, (n + kSubsampleTarget - 1) / kSubsampleTarget);
+  std::vector<double> sorted = strided(stride);
+  std::sort(sorted.begin(), sorted.end());
   auto quantile = [&](double q) {
-    const auto idx = static_cast<std::size_t>(q * static_cast<double>(sub.size() - 1));
-    return sub[idx];
+    return sorted[static_cast<std::size_t>(q * static_cast<double>(sorted.size() - 1))];
   };
   std::array<double, 3> means = {quantile(1.0 / 6.0), quantile(0.5), quantile(5.0 / 6.0)};
-  std::array<std::size_t, 3> counts{};
   int it = 0;
-  if (stride > 1) it += lloyd(sub, 1, means, counts, max_iterations);
-  it += lloyd(values, 1, means, counts, max_iterations);
-  std::sort(means.begin(), means.end());
-
-  // Final assignment with the converged means, exact two-pass variance.
-  const double b01 = 0.5 * (means[0] + means[1]);
-  const double b12 = 0.5 * (means[1] + means[2]);
-  std::array<double, 3> ss{};
-  std::array<std::size_t, 3> cnt{};
-  for (const double v : values) {
-    const int k = static_cast<int>(v >= b01) + static_cast<int>(v >= b12);
-    const double d = v - means[k];
-    ss[k] += d * d;
-    ++cnt[k];
+  for (; stride > 1; stride /= 16) {
+    const std::vector<double> sub = strided(stride);
+    lloyd(sub, means, it, max_iterations);
   }
-  for (int k = 0; k < 3; ++k) {
-    r.clusters[k].mean = means[k];
-    r.clusters[k].variance = cnt[k] > 0 ? ss[k] / static_cast<double>(cnt[k]) : 0.0;
-    r.clusters[k].weight = static_cast<double>(cnt[k]) / static_cast<double>(n);
-    r.counts[k] = cnt[k];
-  }
+  const Accumulator acc = lloyd_full(values, means, it, max_iterations);
   r.iterations = it;
+  // Clusters in ascending order of mean (Lloyd keeps the order of 1-D means; sorting guards
+  // degenerate inputs with coinciding means).
+  std::array<int, 3> order = {0, 1, 2};
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return means[a] < means[b]; });
+  for (int k = 0; k < 3; ++k) {
+    const int src = order[k];
+    const std::size_t c = acc.count[src];
+    r.counts[k] = c;
+    r.clusters[k].mean = means[src];
+    const double var =
+        c > 0 ? acc.squares[src] / static_cast<double>(c) - means[src] * means[src] : 0.0;
+    r.clusters[k].variance = std::max(var, 0.0);
+    r.clusters[k].weight = static_cast<double>(c) / static_cast<double>(n);
+  }
   return r;
 }
 
@@ -205,18 +356,35 @@ SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demo
   return model;
 }
 
-Motion SegmentationModel::classify(std::size_t joint, double v) const {
-  const JointClassModel& jm = joints[joint];
-  const Gaussian1d& pos = jm.classes[0];
-  const Gaussian1d& neg = jm.classes[2];
+MotionClassifier::MotionClassifier(const SegmentationModel& model)
+    : log_odds_(std::log((1.0 - model.params.eta) / model.params.eta)) {
+  for (const JointClassModel& jm : model.joints) {
+    Joint j;
+    for (int k = 0; k < 3; ++k) {
+      const Gaussian1d& g = jm.classes[k];
+      j.mean[k] = g.mean;
+      j.offset[k] = std::log(g.weight) - 0.5 * std::log(2.0 * std::numbers::pi * g.variance);
+      j.inv_2var[k] = 1.0 / (2.0 * g.variance);
+    }
+    joints_.push_back(j);
+  }
+}
+
+Motion MotionClassifier::classify(std::size_t joint, double v) const {
+  const Joint& j = joints_[joint];
   // Beyond a motion cluster's mean the answer is that motion whatever the tails say.
-  if (v >= pos.mean) return Motion::kPositive;
-  if (v <= neg.mean) return Motion::kNegative;
-  const double l1 = log_density(pos, v);
-  const double l2 = log_density(jm.classes[1], v);
-  const double l3 = log_density(neg, v);
-  // Posterior p2 > eta  <=>  l2 + log((1-eta)/eta) > log(e^l1 + e^l3).
-  const double lhs = l2 + std::log((1.0 - params.eta) / params.eta);
+  if (v >= j.mean[0]) return Motion::kPositive;
+  if (v <= j.mean[2]) return Motion::kNegative;
+  auto log_density = [&](int k) {
+    const double d = v - j.mean[k];
+    return j.offset[k] - d * d * j.inv_2var[k];
+  };
+  const double l1 = log_density(0);
+  const double l2 = log_density(1);
+  const double l3 = log_density(2);
+  // Posterior p2 > eta  <=>  l2 + log((1-eta)/eta) > log(e^l1 + e^l3); the log-sum-exp lies in
+  // [max, max + ln 2], so it is evaluated only when that bound does not decide.
+  const double lhs = l2 + log_odds_;
   const double m = std::max(l1, l3);
   bool stationary;
   if (lhs > m + std::numbers::ln2) {
@@ -230,23 +398,32 @@ Motion SegmentationModel::classify(std::size_t joint, double v) const {
   return l1 > l3 ? Motion::kPositive : Motion::kNegative;
 }
 
-PrimitiveCode SegmentationModel::classify(const double* velocity) const {
+PrimitiveCode MotionClassifier::classify(const double* velocity) const {
   PrimitiveCode code = 0;
-  for (std::size_t j = 0; j < joints.size(); ++j) {
+  for (std::size_t j = 0; j < joints_.size(); ++j) {
     code |= static_cast<PrimitiveCode>(classify(j, velocity[j])) << (2 * j);
   }
   return code;
+}
+
+Motion SegmentationModel::classify(std::size_t joint, double v) const {
+  return MotionClassifier(*this).classify(joint, v);
+}
+
+PrimitiveCode SegmentationModel::classify(const double* velocity) const {
+  return MotionClassifier(*this).classify(velocity);
 }
 
 std::vector<PrimitiveCode> classify_samples(const SegmentationModel& model,
                                             const Eigen::MatrixXd& velocity) {
   const auto t = static_cast<std::size_t>(velocity.rows());
   std::vector<PrimitiveCode> labels(t, 0);
+  const MotionClassifier classifier(model);
   for (std::size_t j = 0; j < model.dof(); ++j) {
     const double* col = velocity.col(static_cast<Eigen::Index>(j)).data();
     const unsigned shift = static_cast<unsigned>(2 * j);
     for (std::size_t i = 0; i < t; ++i) {
-      labels[i] |= static_cast<PrimitiveCode>(model.classify(j, col[i])) << shift;
+      labels[i] |= static_cast<PrimitiveCode>(classifier.classify(j, col[i])) << shift;
     }
   }
   return labels;

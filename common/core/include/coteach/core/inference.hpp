@@ -50,6 +50,7 @@ class Instructor {
   const InstructionPolicy& policy_;
   const RobotModel& robot_;
   const ControlPattern* pattern_;
+  MotionClassifier classifier_;
   std::vector<Eigen::MatrixXd> pi_;   // smoothed pi(k), cached
   std::vector<Eigen::Matrix4d> inverse_cov_;
   std::vector<double> log_norm_;

@@ -44,10 +44,31 @@ struct SegmentationModel {
   std::vector<JointClassModel> joints;
 
   std::size_t dof() const { return joints.size(); }
-  /// Class of one joint velocity v [rad/s]. Not allocation-free-critical; safe to call per sample.
+  /// Class of one joint velocity v [rad/s]. Convenience: builds a MotionClassifier per call; use
+  /// MotionClassifier for per-sample work.
   Motion classify(std::size_t joint, double v) const;
-  /// Primitive for one velocity vector (dof() entries) [rad/s].
+  /// Primitive for one velocity vector (dof() entries) [rad/s]. Same note as above.
   PrimitiveCode classify(const double* velocity) const;
+};
+
+/// The per-sample rule of a SegmentationModel with its constants (log weights, normalisers,
+/// log-odds of eta) computed once: no logarithm per sample, no allocation. Immutable after
+/// construction, so one instance may be shared by threads.
+class MotionClassifier {
+ public:
+  explicit MotionClassifier(const SegmentationModel& model);
+  Motion classify(std::size_t joint, double v) const;
+  PrimitiveCode classify(const double* velocity) const;
+  std::size_t dof() const { return joints_.size(); }
+
+ private:
+  struct Joint {
+    std::array<double, 3> mean;
+    std::array<double, 3> offset;  // log weight - log sqrt(2 pi variance)
+    std::array<double, 3> inv_2var;
+  };
+  std::vector<Joint> joints_;
+  double log_odds_ = 0.0;  // log((1 - eta) / eta)
 };
 
 /// 1-D k-means with k = 3, deterministic initialisation at the 1/6, 1/2 and 5/6 quantiles.

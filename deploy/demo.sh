@@ -14,6 +14,9 @@ echo "== 1. simulate expert demonstrations (training: seed 1, held-out: seed 100
 "$bin" --log-level warn simulate --demos 3 --seed 1001 --out "$out/heldout"
 echo "== 2. action-primitive segmentation"
 "$bin" --log-level warn segment "$out/train/manifest.yaml" --out "$out/segments.csv"
+gnuplot -e "demo='$out/train/demo_000.csv'; segments='$out/segments.csv'; name='demo_000'; tmax=30; out='$out/segmentation.png'" \
+  "$root/deploy/plots/segmentation.gp"
+echo "   plot of the first 30 s of demo_000: $out/segmentation.png"
 echo "== 3. DPMIRL subgoals + instruction policy"
 "$bin" --log-level warn train "$out/train/manifest.yaml" --out "$out/policy.yaml"
 echo "== 4. replay the held-out demonstrations through the policy"

@@ -30,6 +30,7 @@ configure_file(common/version.hpp.in ${CMAKE_BINARY_DIR}/generated/coteach/versi
 add_subdirectory(common/core)
 add_subdirectory(common/io)
 add_subdirectory(common/sim)
+add_subdirectory(common/study)
 add_subdirectory(services/cli)
 
 if(COTEACH_BUILD_TESTS)

@@ -7,6 +7,8 @@ add_library(coteach_sim STATIC
   src/scripted_expert.cpp
   src/generic_expert.cpp
   src/dataset_writer.cpp
+  src/plant.cpp
+  src/novice.cpp
 )
 target_include_directories(coteach_sim PUBLIC include)
 target_link_libraries(coteach_sim PUBLIC coteach_core coteach_io)

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "study_command.hpp"
 #include "coteach/io/error.hpp"
 #include "coteach/version.hpp"
 
@@ -93,6 +94,9 @@ int main(int argc, char** argv) {
   c_cal->add_option("--out", cal.out, "write the chosen parameters as a training config file");
   add_param_flags(c_cal, cal.params);
 
+  // `coteach study` (simulated teaching study) registers its own options.
+  cli::StudyCommand study(app);
+
   CLI11_PARSE(app, argc, argv);
   // Logs go to stderr so that JSON on stdout stays machine-readable.
   spdlog::set_default_logger(spdlog::stderr_color_mt("coteach"));
@@ -107,6 +111,7 @@ int main(int argc, char** argv) {
     if (*c_eval) return cli::evaluate(policy, manifest, json);
     if (*c_insp) return cli::inspect(policy, json);
     if (*c_cal) return cli::calibrate(cal);
+    if (study.selected()) return study.run();
   } catch (const coteach::io::InputError& e) {
     std::cerr << "coteach: error: " << e.what() << "\n";
     return 2;

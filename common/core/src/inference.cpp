@@ -194,6 +194,8 @@ const Instruction& Instructor::step(double time, const double* velocity, const P
     started_ = true;
   } else if (active_ >= 0 && (active_ != previous_active || current_changed)) {
     decide(static_cast<std::size_t>(active_));
+  } else if (active_ < 0 && current_changed && current_ != out_.instructed) {
+    decide(static_cast<std::size_t>(best));
   }
 
   // Erroneous action: judged when the operator's primitive changes, held while it lasts.

@@ -127,6 +127,42 @@ TEST(Instructor, InstructsTheContextualSuccessorAndFlagsErrors) {
   EXPECT_FALSE(out.operator_matches);
 }
 
+// Outside every subgoal region an operator who stops following the instruction gets a new one,
+// planned from the most likely subgoal and what they now do; one who follows it keeps it.
+TEST(Instructor, ReplansOutsideRegionsWhenTheOperatorDeviates) {
+  const RobotModel robot = test::planar_robot(2);
+  std::vector<Demonstration> demos{sweep_demo(robot, 4)};
+  PolicyParams params;
+  params.dpmirl.lambda = 0.002;
+  const InstructionPolicy p = train_policy(robot, demos, params);
+  Instructor ins(p, robot, "iso");
+  ins.reset(demos[0].objects);
+  const Pose far(5.0, 5.0, 5.0, 0.0);  // no region holds this pose
+  Eigen::Vector2d v(0.0, 0.0);
+  Instruction out = ins.step(0.0, v.data(), far);
+  ASSERT_FALSE(out.in_region);
+  const PrimitiveCode first = out.instructed;
+  // Follow the instruction: it holds.
+  for (std::size_t j = 0; j < 2; ++j) {
+    const Motion m = primitive_motion(first, j);
+    v[static_cast<Eigen::Index>(j)] = m == Motion::kPositive ? 0.5 : m == Motion::kNegative ? -0.5 : 0.0;
+  }
+  for (int i = 1; i < 10; ++i) out = ins.step(0.04 * i, v.data(), far);
+  EXPECT_EQ(out.instructed, first);
+  EXPECT_TRUE(out.operator_matches);
+  // Deviate to a primitive the experts know ("23"): the instruction is re-planned from it; the
+  // experts follow "23" by a swing ("12" or "32"), never by "21".
+  const PrimitiveCode p23 = primitive_from_string("23", 2);
+  ASSERT_NE(first, p23);
+  v << 0.0, -0.4;
+  for (int i = 10; i < 20; ++i) out = ins.step(0.04 * i, v.data(), far);
+  EXPECT_EQ(out.current, p23);
+  EXPECT_NE(out.instructed, first);
+  EXPECT_TRUE(out.instructed == primitive_from_string("12", 2) ||
+              out.instructed == primitive_from_string("32", 2))
+      << primitive_to_string(out.instructed, 2);
+}
+
 TEST(Instructor, DesiredVelocityAndJoystickFollowTheInstruction) {
   const RobotModel robot = test::planar_robot(2);
   std::vector<Demonstration> demos{sweep_demo(robot, 3)};

@@ -1,6 +1,8 @@
 // Demonstration CSV: optional columns, computed velocities and poses, comments and extra columns,
 // every error naming file, line and column, and parsing speed on long recordings.
 #include <gtest/gtest.h>
+
+#include "temp_dir.hpp"
 #include <unistd.h>
 
 #include <cmath>
@@ -28,21 +30,7 @@ const RobotModel& excavator() {
   return robot;
 }
 
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("coteach-csv-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using coteach::test::TempDir;
 
 Demonstration parse(const std::string& text, const std::string& name = "demo_007.csv") {
   std::istringstream in(text);

@@ -1,6 +1,8 @@
 // Dataset manifests: paths relative to the manifest, objects per demo in one order, and errors
 // that point at the manifest line of the entry at fault.
 #include <gtest/gtest.h>
+
+#include "temp_dir.hpp"
 #include <unistd.h>
 
 #include <filesystem>
@@ -17,27 +19,7 @@ using coteach::io::InputError;
 
 const fs::path kExcavator = fs::path(COTEACH_SOURCE_DIR) / "config/robots/excavator.yaml";
 
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("coteach-manifest-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_ / "data");
-    fs::copy_file(kExcavator, path_ / "excavator.yaml");
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
-  fs::path write(const std::string& name, const std::string& text) const {
-    std::ofstream(path_ / name) << text;
-    return path_ / name;
-  }
-
- private:
-  fs::path path_;
-};
+using coteach::test::TempDir;
 
 const std::string kCsv =
     "time,swing.pos,boom.pos,arm.pos,bucket.pos\n"

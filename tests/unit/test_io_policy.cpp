@@ -1,6 +1,8 @@
 // Policy files: byte-identical round trips, exact doubles, integrity (content hash, truncation),
 // robot identity, and validation of every derived quantity.
 #include <gtest/gtest.h>
+
+#include "temp_dir.hpp"
 #include <unistd.h>
 
 #include <cmath>
@@ -175,21 +177,7 @@ InputError expect_error(const std::string& text, int line, const std::string& fi
   return InputError("", 0, "", "");
 }
 
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("coteach-policy-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using coteach::test::TempDir;
 
 TEST(PolicyYaml, RoundTripIsByteIdenticalAndBitExact) {
   const InstructionPolicy p = make_policy();

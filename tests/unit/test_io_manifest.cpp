@@ -19,7 +19,14 @@ using coteach::io::InputError;
 
 const fs::path kExcavator = fs::path(COTEACH_SOURCE_DIR) / "config/robots/excavator.yaml";
 
-using coteach::test::TempDir;
+// Every manifest test starts with the excavator description beside an empty data/ directory.
+class TempDir : public coteach::test::TempDir {
+ public:
+  TempDir() {
+    fs::create_directories(path() / "data");
+    fs::copy_file(kExcavator, path() / "excavator.yaml");
+  }
+};
 
 const std::string kCsv =
     "time,swing.pos,boom.pos,arm.pos,bucket.pos\n"

@@ -349,7 +349,7 @@ TEST(PolicyYaml, ValidationNamesLineAndField) {
     expect_error(bad, line, c.field, c.message);
   }
   // A missing key is reported at its parent mapping.
-  const std::string missing = rehash(replace_once(text, "  gate_mahalanobis2: 9.49\n", ""));
+  const std::string missing = rehash(replace_once(text, "  gate_mahalanobis2: 100.0\n", ""));
   expect_error(missing, line_of(missing, "  segmentation:\n    eta"), "params.gate_mahalanobis2",
                "missing required key");
 }

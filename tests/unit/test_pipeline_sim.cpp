@@ -112,31 +112,73 @@ TEST_F(TruckLoading, TrainingIsDeterministic) {
   EXPECT_EQ(io::policy_to_yaml(again), io::policy_to_yaml(*policy_));
 }
 
+// The anti-flicker rule (docs/algorithms.md §4.3): the instruction changes only on a sample where
+// the operator's debounced primitive or the subgoal changed, never because of one noisy sample.
+// Expert replay also shows few erroneous actions.
 TEST_F(TruckLoading, ExpertReplayIsRarelyErroneousAndInstructionsDoNotFlicker) {
   Instructor ins(*policy_, *robot_, "iso");
-  std::size_t actions = 0, erroneous = 0, changes = 0, boundaries = 0;
+  std::size_t actions = 0, erroneous = 0, changes = 0, unexplained = 0, reversals = 0;
+  std::size_t segments = 0;
   for (const auto& d : held_->demos) {
     ins.reset(d.demo.objects);
     bool prev_err = false;
-    PrimitiveCode prev_current = 0;
+    PrimitiveCode prev_current = 0, before_change = 0;
+    int prev_subgoal = -2;
+    bool prev_in_region = false;
+    double changed_at = -1e9;
     for (std::size_t i = 0; i < d.demo.size(); ++i) {
       const Eigen::VectorXd v = d.demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
+      const PrimitiveCode previous = ins.last().instructed;
       const Instruction& out =
           ins.step(d.demo.time[i], v.data(), d.demo.pose.row(static_cast<Eigen::Index>(i)).transpose());
       if (out.current != prev_current) ++actions;
-      prev_current = out.current;
       if (out.erroneous && !prev_err) ++erroneous;
+      if (out.changed) {
+        ++changes;
+        // Entering a region can keep the reported (most likely) subgoal the same.
+        if (out.current == prev_current && out.subgoal == prev_subgoal &&
+            out.in_region == prev_in_region) {
+          ++unexplained;
+        }
+        if (out.instructed == before_change && out.time - changed_at < 0.5) ++reversals;
+        before_change = previous;
+        changed_at = out.time;
+      }
       prev_err = out.erroneous;
-      changes += out.changed ? 1 : 0;
+      prev_current = out.current;
+      prev_subgoal = out.subgoal;
+      prev_in_region = out.in_region;
     }
-    boundaries += segment_demo(policy_->segmentation, d.demo, 0).size();
+    segments += segment_demo(policy_->segmentation, d.demo, 0).size();
   }
-  std::printf("expert replay: %zu actions, %zu erroneous, %zu instruction changes, %zu segments\n",
-              actions, erroneous, changes, boundaries);
+  std::printf("expert replay: %zu actions, %zu erroneous, %zu instruction changes (%zu changed "
+              "back within 0.5 s), %zu segments\n",
+              actions, erroneous, changes, reversals, segments);
+  EXPECT_EQ(unexplained, 0u) << "changes without a primitive or subgoal change";
   // An expert is the reference: at most 5 % of its actions may look erroneous.
   EXPECT_LE(erroneous * 20, actions);
-  // No flicker: the instruction changes at most about once per segment.
-  EXPECT_LE(changes, boundaries + boundaries / 5);
+  EXPECT_LE(changes, segments + segments / 2);
+}
+
+// One noisy sample (a velocity spike on a joint) changes neither the operator's primitive nor
+// the instruction.
+TEST_F(TruckLoading, OneNoisySampleDoesNotChangeTheInstruction) {
+  Instructor ins(*policy_, *robot_, "iso");
+  const auto& d = held_->demos[0].demo;
+  ins.reset(d.objects);
+  const Pose pose = d.pose.row(0).transpose();
+  Eigen::VectorXd still = Eigen::VectorXd::Zero(4);
+  for (int i = 0; i < 20; ++i) ins.step(0.04 * i, still.data(), pose);
+  const Instruction before = ins.last();
+  Eigen::VectorXd spike = still;
+  spike[1] = 0.5;  // boom, one sample
+  const Instruction& during = ins.step(0.8, spike.data(), pose);
+  EXPECT_NE(during.raw, before.current) << "the spike is visible in the raw class";
+  EXPECT_EQ(during.current, before.current);
+  EXPECT_EQ(during.instructed, before.instructed);
+  const Instruction& after = ins.step(0.84, still.data(), pose);
+  EXPECT_EQ(after.instructed, before.instructed);
+  EXPECT_FALSE(after.changed);
 }
 
 // The same binaries and code with 2-joint and 6-joint robot descriptions.

@@ -22,8 +22,10 @@ struct PolicyParams {
   double smoothing = 0.1;
   /// An operator primitive is erroneous when its smoothed probability from here is below this.
   double error_probability = 0.02;
-  /// Squared Mahalanobis radius of a subgoal's region (chi-square, 4 dof: 9.49 = 95 %).
-  double gate_mahalanobis2 = 9.49;
+  /// Squared Mahalanobis radius of a subgoal's region: 100 = 10 standard deviations. Subgoal
+  /// covariances come from the experts' tight clusters; live operators stray much further
+  /// (docs/algorithms.md, "Choice of the region radius").
+  double gate_mahalanobis2 = 100.0;
 };
 
 /// theta: diagonal Gaussian over joint velocities [rad/s] of the samples of one primitive.

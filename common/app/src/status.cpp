@@ -1,0 +1,51 @@
+#include "coteach/app/status.hpp"
+
+#include <unistd.h>
+
+#include "coteach/dds/qos.hpp"
+#include "coteach/dds/topics.hpp"
+
+namespace coteach::app {
+namespace {
+
+std::string host_name() {
+  char buf[256] = {};
+  gethostname(buf, sizeof buf - 1);
+  return buf;
+}
+
+}  // namespace
+
+double wall_time() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+StatusReporter::StatusReporter(dds::Participant& participant, std::string service_name)
+    : name_(std::move(service_name)),
+      host_(host_name()),
+      writer_(participant, dds::topics::kStatus, dds::qos::latest_writer()) {}
+
+void StatusReporter::publish(msg::ServiceState state, std::uint64_t policy_version,
+                             const std::map<std::string, std::uint64_t>& counters,
+                             const std::string& last_error) {
+  msg::ServiceStatus st;
+  st.name(name_);
+  st.host(host_);
+  st.pid(static_cast<std::uint32_t>(getpid()));
+  st.stamp(wall_time());
+  st.state(state);
+  st.policy_version(policy_version);
+  std::vector<msg::Counter> out;
+  for (const auto& [name, value] : counters) {
+    msg::Counter c;
+    c.name(name);
+    c.value(value);
+    out.push_back(std::move(c));
+  }
+  st.counters(std::move(out));
+  st.last_error(last_error);
+  writer_.write(st);
+}
+
+}  // namespace coteach::app

@@ -1,0 +1,9 @@
+# DDS plumbing shared by every service: the one participant factory (transports, discovery),
+# QoS recipes, topic names, typed writer/reader helpers.
+add_library(coteach_dds STATIC
+  src/network.cpp
+  src/participant.cpp
+  src/qos.cpp
+)
+target_include_directories(coteach_dds PUBLIC include)
+target_link_libraries(coteach_dds PUBLIC coteach_msgs fastrtps fastcdr)

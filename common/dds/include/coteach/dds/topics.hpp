@@ -1,0 +1,17 @@
+#pragma once
+// Topic names (ROS 2 mapping: "rt/" + the ROS topic name). docs/topics.md describes each.
+namespace coteach::dds::topics {
+
+inline constexpr const char* kLiveState = "rt/coteach/state/live";          // RobotState
+inline constexpr const char* kDemoState = "rt/coteach/state/demo";          // DemoEvent
+inline constexpr const char* kTaskConfig = "rt/coteach/task_config";        // TaskConfig
+inline constexpr const char* kPolicyModel = "rt/coteach/policy/model";      // PolicyModel
+inline constexpr const char* kPolicyCommand = "rt/coteach/policy/command";  // PolicyCommand
+inline constexpr const char* kInstruction = "rt/coteach/instruction";       // Instruction
+inline constexpr const char* kJoystick = "rt/coteach/joystick";             // JoystickInput
+inline constexpr const char* kStatus = "rt/coteach/status";                 // ServiceStatus
+inline constexpr const char* kSegmentationModel =
+    "rt/coteach/segmentation/model";                                         // SegmentationModel
+inline constexpr const char* kSegments = "rt/coteach/segmentation/segments";  // DemoSegments
+
+}  // namespace coteach::dds::topics

@@ -1,0 +1,111 @@
+#include "coteach/dds/participant.hpp"
+
+#include <arpa/inet.h>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <stdexcept>
+
+namespace coteach::dds {
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+
+namespace {
+
+rtps::Locator_t udp_locator(const std::string& ip, std::uint32_t port) {
+  rtps::Locator_t loc;
+  loc.kind = LOCATOR_KIND_UDPv4;
+  rtps::IPLocator::setIPv4(loc, ip);
+  loc.port = port;  // 0 = the well-known ports of the domain
+  return loc;
+}
+
+}  // namespace
+
+fdds::DomainParticipantQos participant_qos(const NetworkConfig& config, const std::string& name) {
+  validate_network_config(config);
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+  qos.name(name);
+  qos.transport().use_builtin_transports = false;
+  qos.transport().user_transports.clear();
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  // The default of 4 means the fifth participant on a host is never found by unicast discovery.
+  udp->maxInitialPeersRange = 32;
+  auto& builtin = qos.wire_protocol().builtin;
+  if (config.mode == NetworkMode::kLoopback) {
+    udp->interfaceWhiteList = {"127.0.0.1"};
+    // An explicit initial peer replaces the multicast discovery locator 239.255.0.1.
+    builtin.initialPeersList.push_back(udp_locator("127.0.0.1", 0));
+  } else {
+    udp->interfaceWhiteList = config.interfaces;
+    for (const auto& peer : config.initial_peers) {
+      builtin.initialPeersList.push_back(udp_locator(peer, 0));
+    }
+    if (!config.discovery_server.empty()) {
+      const auto colon = config.discovery_server.rfind(':');
+      rtps::RemoteServerAttributes server;
+      rtps::get_server_client_default_guidPrefix(0, server.guidPrefix);
+      const auto port =
+          static_cast<std::uint32_t>(std::stoi(config.discovery_server.substr(colon + 1)));
+      server.metatrafficUnicastLocatorList.push_back(
+          udp_locator(config.discovery_server.substr(0, colon), port));
+      builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+      builtin.discovery_config.m_DiscoveryServers.push_back(server);
+      builtin.discovery_config.discoveryServer_client_syncperiod =
+          eprosima::fastrtps::Duration_t(0, 100000000);
+    }
+  }
+  qos.transport().user_transports.push_back(udp);
+  if (config.shm) {
+    qos.transport().user_transports.push_back(
+        std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+  }
+  return qos;
+}
+
+Participant::Participant(const NetworkConfig& config, const std::string& name) : config_(config) {
+  const fdds::DomainParticipantQos qos = participant_qos(config, name);
+  // No participant listener: one with the default mask would swallow the readers' callbacks.
+  participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
+      static_cast<fdds::DomainId_t>(config.domain), qos, nullptr, fdds::StatusMask::none());
+  if (participant_ == nullptr) {
+    throw std::runtime_error("cannot create DDS participant '" + name + "' on domain " +
+                             std::to_string(config.domain));
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    throw std::runtime_error("cannot create DDS publisher/subscriber for '" + name + "'");
+  }
+}
+
+Participant::~Participant() {
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::find_or_create_topic(const std::string& name, fdds::TypeSupport type) {
+  if (auto it = topics_.find(name); it != topics_.end()) {
+    if (it->second->get_type_name() != type.get_type_name()) {
+      throw std::invalid_argument("topic '" + name + "' already has type " +
+                                  it->second->get_type_name());
+    }
+    return it->second;
+  }
+  if (participant_->find_type(type.get_type_name()).empty()) {
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("cannot register DDS type " + type.get_type_name());
+    }
+  }
+  fdds::Topic* topic =
+      participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (topic == nullptr) throw std::runtime_error("cannot create DDS topic " + name);
+  topics_[name] = topic;
+  return topic;
+}
+
+}  // namespace coteach::dds

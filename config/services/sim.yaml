@@ -1,0 +1,22 @@
+# coteach-sim: a simulated excavator publishing task configuration and live state.
+name: sim
+log_level: info
+network:
+  domain: 0
+  mode: loopback
+robot_id: sim1                 # key of the published state and task configuration
+robot: ../robots/excavator.yaml  # simulate this robot (or give `manifest` to replay recordings)
+seed: 1                        # scripted-expert seed
+demos: 1                       # demonstrations to simulate
+cycles: 5                      # truck-loading cycles per demonstration
+speed: 1.0                     # replay speed factor; 1 = the robot's sample rate (25 Hz)
+loop: true                     # start over after the last demonstration
+publish_demos: false           # also publish each replayed demo on rt/coteach/state/demo
+operator: replay               # replay the demonstrations, or follow the instructions
+pattern: iso                   # follow: control pattern the instructed sticks are read in
+follow_duration: 60.0          # [s] follow: episode length, then a new episode
+start_delay_ms: 500            # [ms] after each task configuration, before its samples
+wait_for_readers: 1            # wait for this many live-state readers before the first sample
+wait_for_readers_ms: 10000     # [ms] bound of that wait
+state_deadline_ms: 200         # [ms] offered DEADLINE (readers must request >= this)
+status_period_ms: 1000

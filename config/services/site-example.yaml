@@ -1,0 +1,12 @@
+# Example of a service opened to a site network (docs/deployment.md). Only the network section
+# differs from the loopback files; copy it into the service's configuration.
+name: policy_server
+network:
+  domain: 42
+  mode: site                   # explicit: the default never leaves 127.0.0.1
+  interfaces: [10.20.0.15]     # this machine's address on the robot network only
+  initial_peers: []            # unicast peers, e.g. [10.20.0.11, 10.20.0.12]
+  discovery_server: 10.20.0.2:11811   # fast-discovery-server -i 0 -l 10.20.0.2 -p 11811
+  shm: true
+robot: ../robots/excavator.yaml
+model_store: /var/lib/coteach/models

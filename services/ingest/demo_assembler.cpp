@@ -1,0 +1,95 @@
+#include "demo_assembler.hpp"
+
+namespace coteach::ingest {
+
+std::string safe_file_stem(const std::string& id) {
+  std::string out = id.empty() ? "demo" : id;
+  for (char& c : out) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '-' || c == '_' || c == '.';
+    if (!ok) c = '_';
+  }
+  if (out.front() == '.') out.front() = '_';  // no hidden files
+  return out;
+}
+
+AssembledDemo DemoAssembler::finish(const std::string& robot_id, Open& open, bool ended,
+                                    std::uint64_t announced) {
+  AssembledDemo out;
+  out.robot_id = robot_id;
+  out.demo_id = open.demo_id;
+  out.problem = open.problem;
+  if (!ended && out.problem.empty()) out.problem = "interrupted by the next BEGIN before its END";
+  if (ended && announced != open.samples.size() && out.problem.empty()) {
+    out.problem = "END announced " + std::to_string(announced) + " samples, received " +
+                  std::to_string(open.samples.size());
+  }
+  if (open.samples.size() < 2 && out.problem.empty()) out.problem = "fewer than 2 samples";
+  const auto n = static_cast<Eigen::Index>(robot_.dof());
+  const auto t = static_cast<Eigen::Index>(open.samples.size());
+  Demonstration& d = out.demo;
+  d.name = open.demo_id;
+  d.objects = open.objects;
+  if (d.objects.empty() && out.problem.empty()) out.problem = "BEGIN named no task objects";
+  d.position.resize(t, n);
+  d.velocity.resize(t, n);
+  d.pose.resize(t, 4);
+  for (Eigen::Index i = 0; i < t; ++i) {
+    const msg::RobotState& s = open.samples[static_cast<std::size_t>(i)];
+    if (out.problem.empty() && (s.position().size() != robot_.dof() ||
+                                s.velocity().size() != robot_.dof())) {
+      out.problem = "sample " + std::to_string(i) + " does not have " +
+                    std::to_string(robot_.dof()) + " joints";
+    }
+    if (out.problem.empty() && i > 0 && !(s.stamp() > d.time.back())) {
+      out.problem = "time stamps not strictly increasing at sample " + std::to_string(i);
+    }
+    d.time.push_back(s.stamp());
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      d.position(i, j) = k < s.position().size() ? s.position()[k] : 0.0;
+      d.velocity(i, j) = k < s.velocity().size() ? s.velocity()[k] : 0.0;
+    }
+    d.pose.row(i) << s.pose().x(), s.pose().y(), s.pose().z(), s.pose().pitch();
+  }
+  out.complete = out.problem.empty();
+  return out;
+}
+
+std::vector<AssembledDemo> DemoAssembler::feed(const msg::DemoEvent& e) {
+  std::vector<AssembledDemo> out;
+  auto it = open_.find(e.robot_id());
+  switch (e.kind()) {
+    case msg::DEMO_BEGIN:
+      if (it != open_.end()) {
+        out.push_back(finish(e.robot_id(), it->second, false, 0));
+        open_.erase(it);
+      }
+      {
+        Open o;
+        o.demo_id = e.demo_id();
+        for (const auto& obj : e.objects()) {
+          o.objects.push_back({obj.name(), Eigen::Vector3d(obj.position()[0], obj.position()[1],
+                                                           obj.position()[2])});
+        }
+        open_[e.robot_id()] = std::move(o);
+      }
+      break;
+    case msg::DEMO_SAMPLE:
+      if (it == open_.end()) break;  // no BEGIN seen (joined mid-demo): nothing to attach to
+      if (it->second.demo_id != e.demo_id() && it->second.problem.empty()) {
+        it->second.problem = "sample of demo '" + e.demo_id() + "' inside '" +
+                             it->second.demo_id + "'";
+      }
+      it->second.samples.push_back(e.state());
+      break;
+    case msg::DEMO_END:
+      if (it == open_.end()) break;
+      out.push_back(finish(e.robot_id(), it->second, true, e.sample_count()));
+      open_.erase(it);
+      break;
+  }
+  return out;
+}
+
+}  // namespace coteach::ingest

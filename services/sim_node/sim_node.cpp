@@ -1,0 +1,342 @@
+#include "sim_node.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "coteach/dds/qos.hpp"
+#include "coteach/dds/topics.hpp"
+#include "coteach/io/manifest.hpp"
+#include "coteach/io/robot_yaml.hpp"
+#include "coteach/sim/excavator_sim.hpp"
+#include "coteach/sim/scripted_expert.hpp"
+
+namespace coteach::sim_node {
+namespace {
+
+using namespace std::chrono_literals;
+
+}  // namespace
+
+SimNodeConfig load_sim_node_config(const app::LaunchOptions& options) {
+  SimNodeConfig c;
+  app::ConfigMap m = app::load_config(options, c.common, "sim_node");
+  m.optional("robot_id", c.robot_id);
+  if (c.robot_id.empty()) m.fail("robot_id", "must not be empty");
+  m.optional_path("robot", c.robot);
+  m.optional_path("manifest", c.manifest);
+  int seed = static_cast<int>(c.seed);
+  m.optional("seed", seed);
+  if (seed < 0) m.fail("seed", "must be >= 0");
+  c.seed = static_cast<std::uint64_t>(seed);
+  m.optional("demos", c.demos);
+  if (c.demos < 1) m.fail("demos", "must be >= 1");
+  m.optional("cycles", c.cycles);
+  if (c.cycles < 1) m.fail("cycles", "must be >= 1");
+  m.optional("speed", c.speed);
+  if (!(c.speed > 0.0 && c.speed <= 100.0)) m.fail("speed", "must be in (0, 100]");
+  m.optional("loop", c.loop);
+  m.optional("publish_demos", c.publish_demos);
+  m.optional("operator", c.operator_mode);
+  if (c.operator_mode != "replay" && c.operator_mode != "follow") {
+    m.fail("operator", "must be 'replay' or 'follow'");
+  }
+  m.optional("pattern", c.pattern);
+  m.optional("follow_duration", c.follow_duration);
+  if (!(c.follow_duration > 0.0)) m.fail("follow_duration", "must be > 0");
+  m.optional("start_delay_ms", c.start_delay_ms);
+  if (c.start_delay_ms < 0) m.fail("start_delay_ms", "must be >= 0");
+  m.optional("wait_for_readers", c.wait_for_readers);
+  if (c.wait_for_readers < 0) m.fail("wait_for_readers", "must be >= 0");
+  m.optional("wait_for_readers_ms", c.wait_for_readers_ms);
+  if (c.wait_for_readers_ms < 0) m.fail("wait_for_readers_ms", "must be >= 0");
+  m.optional("state_deadline_ms", c.state_deadline_ms);
+  if (c.state_deadline_ms < 1) m.fail("state_deadline_ms", "must be >= 1");
+  m.optional("status_period_ms", c.status_period_ms);
+  if (c.status_period_ms < 10) m.fail("status_period_ms", "must be >= 10");
+  if (!c.manifest.empty() && !c.robot.empty()) {
+    m.fail("robot", "a manifest names its own robot; give either robot or manifest");
+  }
+  m.finish();
+  return c;
+}
+
+msg::RobotState make_state(const std::string& robot_id, const Demonstration& demo, std::size_t i,
+                           double time_offset, std::uint64_t sequence) {
+  const auto r = static_cast<Eigen::Index>(i);
+  msg::RobotState s;
+  s.robot_id(robot_id);
+  s.stamp(time_offset + demo.time[i]);
+  s.sequence_number(sequence);
+  std::vector<double> q(static_cast<std::size_t>(demo.position.cols()));
+  std::vector<double> v(q.size());
+  for (std::size_t j = 0; j < q.size(); ++j) {
+    q[j] = demo.position(r, static_cast<Eigen::Index>(j));
+    v[j] = demo.velocity(r, static_cast<Eigen::Index>(j));
+  }
+  s.position(std::move(q));
+  s.velocity(std::move(v));
+  s.pose().x(demo.pose(r, 0));
+  s.pose().y(demo.pose(r, 1));
+  s.pose().z(demo.pose(r, 2));
+  s.pose().pitch(demo.pose(r, 3));
+  return s;
+}
+
+SimNode::SimNode(SimNodeConfig config) : config_(std::move(config)) {
+  if (!config_.manifest.empty()) {
+    io::Dataset ds = io::load_dataset(config_.manifest);
+    robot_ = ds.robot;
+    demos_ = std::move(ds.demos);
+    spdlog::info("replaying {} demonstrations of {}", demos_.size(), config_.manifest.string());
+  } else {
+    robot_ = config_.robot.empty() ? sim::default_excavator() : io::load_robot(config_.robot);
+    sim::SimOptions opts;
+    opts.demos = static_cast<std::size_t>(config_.demos);
+    opts.cycles = static_cast<std::size_t>(config_.cycles);
+    opts.seed = config_.seed;
+    const sim::SimulatedDataset ds = sim::excavator_geometry(robot_)
+                                         ? sim::simulate_truck_loading(robot_, opts)
+                                         : sim::simulate_generic(robot_, opts);
+    for (const auto& d : ds.demos) demos_.push_back(d.demo);
+    spdlog::info("simulated {} demonstrations (seed {}, {} cycles) of robot '{}'", demos_.size(),
+                 config_.seed, config_.cycles, robot_.name);
+  }
+  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
+  state_out_ = std::make_unique<dds::Writer<msg::RobotStatePubSubType>>(
+      *participant_, dds::topics::kLiveState,
+      dds::qos::live_state_writer(std::chrono::milliseconds(config_.state_deadline_ms)));
+  task_out_ = std::make_unique<dds::Writer<msg::TaskConfigPubSubType>>(
+      *participant_, dds::topics::kTaskConfig, dds::qos::latest_writer());
+  if (config_.publish_demos) {
+    demo_out_ = std::make_unique<dds::Writer<msg::DemoEventPubSubType>>(
+        *participant_, dds::topics::kDemoState, dds::qos::lossless_writer(5000ms));
+  }
+  if (config_.operator_mode == "follow") {
+    if (robot_.find_pattern(config_.pattern) == nullptr) {
+      throw std::invalid_argument("pattern: robot '" + robot_.name + "' has no control pattern '" +
+                                  config_.pattern + "'");
+    }
+    instruction_in_ = std::make_unique<dds::Reader<msg::InstructionPubSubType>>(
+        *participant_, dds::topics::kInstruction, dds::qos::event_reader(64), 64);
+    instruction_in_->set_notify([] {});  // polled once per sample period
+  }
+  status_ = std::make_unique<app::StatusReporter>(*participant_, config_.common.name);
+}
+
+Eigen::VectorXd stick_velocities(const RobotModel& robot, const ControlPattern& pattern,
+                                 const msg::Instruction& instruction) {
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot.dof()));
+  for (const StickAxis& a : pattern.axes) {
+    for (const msg::StickCommand& c : instruction.sticks()) {
+      if (c.stick() != a.stick || c.axis() != a.axis || a.joint >= robot.dof()) continue;
+      const double deflection = std::clamp(c.deflection(), -1.0, 1.0);
+      v[static_cast<Eigen::Index>(a.joint)] +=
+          a.sign * deflection * robot.joints[a.joint].max_velocity;
+    }
+  }
+  return v;
+}
+
+SimNode::~SimNode() {
+  state_out_.reset();
+  task_out_.reset();
+  demo_out_.reset();
+  instruction_in_.reset();
+  status_.reset();
+  participant_.reset();
+}
+
+void SimNode::publish_task(const Demonstration& demo) {
+  msg::TaskConfig t;
+  t.robot_id(config_.robot_id);
+  t.stamp(app::wall_time());
+  t.revision(++revision_);
+  std::vector<msg::TaskObject> objects;
+  for (const auto& o : demo.objects) {
+    msg::TaskObject m;
+    m.name(o.name);
+    m.position({o.position.x(), o.position.y(), o.position.z()});
+    objects.push_back(std::move(m));
+  }
+  t.objects(std::move(objects));
+  if (task_out_->write(t) != ReturnCode_t::RETCODE_OK) {
+    spdlog::warn("task configuration revision {} not accepted by DDS", revision_);
+  }
+  // Reliable, but on another topic than the best-effort samples: let it land first, so that the
+  // demo's first samples are not answered under the previous configuration.
+  task_out_->wait_for_acknowledgments(1000ms);
+  spdlog::info("task configuration revision {} ({})", revision_, demo.name);
+}
+
+void SimNode::publish_demo_event(msg::DemoEventKind kind, const std::string& demo_id,
+                                 const Demonstration& demo, std::uint64_t count,
+                                 const msg::RobotState* state) {
+  msg::DemoEvent e;
+  e.robot_id(config_.robot_id);
+  e.demo_id(demo_id);
+  e.kind(kind);
+  e.sample_count(count);
+  if (state != nullptr) e.state(*state);
+  if (kind == msg::DEMO_BEGIN) {
+    std::vector<msg::TaskObject> objects;
+    for (const auto& o : demo.objects) {
+      msg::TaskObject m;
+      m.name(o.name);
+      m.position({o.position.x(), o.position.y(), o.position.z()});
+      objects.push_back(std::move(m));
+    }
+    e.objects(std::move(objects));
+  }
+  // Lossless: retry while the reader's history is full rather than drop the sample.
+  if (!demo_out_->write_reliably(e, 5000ms)) {
+    ++counters_["demo_events_failed"];
+    spdlog::error("demo '{}': event not accepted within 5 s", demo_id);
+  }
+}
+
+void SimNode::wait_for_readers() {
+  if (config_.wait_for_readers <= 0) return;
+  // In slices, so that a stop request is honoured while waiting.
+  const auto until = dds::Clock::now() + std::chrono::milliseconds(config_.wait_for_readers_ms);
+  auto matched = [&] {
+    return state_out_->matched() >= config_.wait_for_readers && task_out_->matched() >= 1 &&
+           (!demo_out_ || demo_out_->matched() >= 1);
+  };
+  while (!matched() && dds::Clock::now() < until) {
+    if (state_out_->wait_for_matched(config_.wait_for_readers, 100ms) && matched()) break;
+    if (stop_requested()) return;
+  }
+  if (!matched()) {
+    spdlog::warn("only {} live-state readers after {} ms; starting anyway", state_out_->matched(),
+                 config_.wait_for_readers_ms);
+  }
+}
+
+void SimNode::run() {
+  status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
+  wait_for_readers();
+  if (config_.operator_mode == "follow") {
+    follow();
+  } else {
+    replay();
+  }
+  const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
+  while (!wait_for_stop(status_period)) status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
+  status_->publish(msg::SERVICE_STOPPING, 0, counters_, "");
+  status_->flush(200ms);
+  if (demo_out_) demo_out_->wait_for_acknowledgments(1000ms);
+}
+
+void SimNode::follow() {
+  const ControlPattern& pattern = *robot_.find_pattern(config_.pattern);
+  const Demonstration& start = demos_.front();  // task configuration and start posture
+  const double dt = 1.0 / robot_.sample_rate;
+  const auto period = std::chrono::duration_cast<dds::Clock::duration>(
+      std::chrono::duration<double>(dt / config_.speed));
+  const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
+  auto next_status = dds::Clock::now() + status_period;
+  const auto n = static_cast<Eigen::Index>(robot_.dof());
+  double time_offset = 0.0;
+  while (!stop_requested()) {
+    publish_task(start);
+    if (wait_for_stop(std::chrono::milliseconds(config_.start_delay_ms))) return;
+    Eigen::VectorXd q = start.position.row(0).transpose();
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(n);
+    Demonstration one;  // a single-sample buffer for make_state
+    one.position.resize(1, n);
+    one.velocity.resize(1, n);
+    one.pose.resize(1, 4);
+    one.time = {0.0};
+    auto next = dds::Clock::now();
+    const auto steps = static_cast<std::size_t>(config_.follow_duration * robot_.sample_rate);
+    for (std::size_t i = 0; i < steps && !stop_requested(); ++i) {
+      // The operator reacts to the newest instruction for this robot (one period of delay).
+      while (auto ins = instruction_in_->try_take()) {
+        if (ins->robot_id() != config_.robot_id) continue;
+        v = ins->status() == msg::INSTRUCTION_OK ? stick_velocities(robot_, pattern, *ins)
+                                                 : Eigen::VectorXd::Zero(n);
+      }
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const JointSpec& spec = robot_.joints[static_cast<std::size_t>(j)];
+        const double target = q[j] + v[j] * dt;
+        q[j] = std::clamp(target, spec.min_position, spec.max_position);
+        if (q[j] != target) v[j] = 0.0;  // at a joint limit the cylinder stops
+      }
+      one.time[0] = static_cast<double>(i) * dt;
+      one.position.row(0) = q.transpose();
+      one.velocity.row(0) = v.transpose();
+      one.pose.row(0) = robot_.forward_kinematics(q).transpose();
+      msg::RobotState state = make_state(config_.robot_id, one, 0, time_offset, sequence_++);
+      std::vector<double> sticks;
+      for (const StickAxis& a : pattern.axes) {
+        sticks.push_back(a.joint < robot_.dof()
+                             ? a.sign * v[static_cast<Eigen::Index>(a.joint)] /
+                                   robot_.joints[a.joint].max_velocity
+                             : 0.0);
+      }
+      state.joystick(std::move(sticks));
+      state_out_->write(state);
+      ++counters_["states_sent"];
+      if (dds::Clock::now() >= next_status) {
+        status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
+        next_status = dds::Clock::now() + status_period;
+      }
+      next += period;
+      const auto wait =
+          std::chrono::duration_cast<std::chrono::milliseconds>(next - dds::Clock::now());
+      if (wait.count() > 0 && wait_for_stop(wait)) return;
+    }
+    time_offset += config_.follow_duration + dt;
+  }
+}
+
+void SimNode::replay() {
+  const auto period = std::chrono::duration_cast<dds::Clock::duration>(
+      std::chrono::duration<double>(1.0 / (robot_.sample_rate * config_.speed)));
+  const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
+  auto next_status = dds::Clock::now() + status_period;
+  double time_offset = 0.0;
+  std::uint64_t pass = 0;
+  auto heartbeat = [&] {
+    if (dds::Clock::now() < next_status) return;
+    status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
+    next_status = dds::Clock::now() + status_period;
+  };
+  do {
+    for (const Demonstration& demo : demos_) {
+      if (stop_requested()) break;
+      publish_task(demo);
+      if (wait_for_stop(std::chrono::milliseconds(config_.start_delay_ms))) break;
+      const std::string demo_id = demo.name + "_" + std::to_string(pass);
+      if (demo_out_) publish_demo_event(msg::DEMO_BEGIN, demo_id, demo, 0, nullptr);
+      std::uint64_t recorded = 0;
+      // Absolute schedule: a late tick does not shift the ones after it.
+      auto next = dds::Clock::now();
+      for (std::size_t i = 0; i < demo.size() && !stop_requested(); ++i) {
+        const msg::RobotState state =
+            make_state(config_.robot_id, demo, i, time_offset, sequence_++);
+        state_out_->write(state);
+        ++counters_["states_sent"];
+        if (demo_out_) {
+          publish_demo_event(msg::DEMO_SAMPLE, demo_id, demo, 0, &state);
+          ++recorded;
+        }
+        heartbeat();
+        next += period;
+        const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(
+            next - dds::Clock::now());
+        if (wait.count() > 0 && wait_for_stop(wait)) break;
+      }
+      // A demo cut short by stop() still ends with its true count: the receiver keeps it.
+      if (demo_out_) publish_demo_event(msg::DEMO_END, demo_id, demo, recorded, nullptr);
+      // Keep stamps increasing across demos: the next one starts one period later.
+      time_offset += demo.time.back() + 1.0 / robot_.sample_rate;
+    }
+    ++pass;
+  } while (config_.loop && !stop_requested());
+  if (!stop_requested()) spdlog::info("replay finished after {} samples", sequence_);
+}
+
+}  // namespace coteach::sim_node

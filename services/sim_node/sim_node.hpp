@@ -1,0 +1,93 @@
+#pragma once
+// Simulated live robot: publishes the task configuration (durable) and the robot state at the
+// robot's sample rate. Its operator either replays demonstrations (simulated in-process or read
+// from a dataset manifest) or follows the instructions it receives: the instructed stick
+// deflections drive the joints (velocity = sign x deflection x max velocity, as on the machine).
+//
+// Threading: listener threads only copy instructions into the reader's queue; run() does the
+// rest.
+#include <cstdint>
+#include <map>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coteach/app/application.hpp"
+#include "coteach/app/status.hpp"
+#include "coteach/core/demonstration.hpp"
+#include "coteach/core/robot.hpp"
+#include "coteach/dds/endpoints.hpp"
+#include "coteach/msg/InstructionPubSubTypes.h"
+#include "coteach/msg/RobotStatePubSubTypes.h"
+#include "coteach/msg/TaskConfigPubSubTypes.h"
+
+namespace coteach::sim_node {
+
+struct SimNodeConfig {
+  app::CommonConfig common;
+  std::string robot_id = "sim1";      ///< key of the published instances
+  std::filesystem::path robot;        ///< robot description; empty = the built-in excavator
+  std::filesystem::path manifest;     ///< replay these demos; empty = simulate (below)
+  std::uint64_t seed = 1;             ///< simulate: scripted-expert seed
+  int demos = 1;                      ///< simulate: number of demonstrations
+  int cycles = 2;                     ///< simulate: task cycles per demonstration
+  double speed = 1.0;                 ///< replay speed factor (2 = twice real time)
+  bool loop = false;                  ///< start over after the last demo
+  /// Also publish each replayed demo as a recording on rt/coteach/state/demo (lossless).
+  bool publish_demos = false;
+  std::string operator_mode = "replay";  ///< "replay" or "follow" (the instructions)
+  std::string pattern = "iso";        ///< follow: control pattern the sticks are read in
+  double follow_duration = 60.0;      ///< [s] follow: episode length, then a new episode
+  int start_delay_ms = 0;             ///< [ms] after the task configuration, before samples
+  /// Before the first sample, wait until this many readers of the live state (and one of the
+  /// task configuration, and of the demo stream when publishing demos) have matched:
+  /// best-effort samples sent before matching are lost.
+  int wait_for_readers = 0;
+  int wait_for_readers_ms = 10000;    ///< [ms] bound of that wait
+  int state_deadline_ms = 200;        ///< [ms] offered DEADLINE of the live state
+  int status_period_ms = 1000;        ///< [ms]
+};
+
+SimNodeConfig load_sim_node_config(const app::LaunchOptions& options);
+
+/// A demo's sample i as a wire message (stamp = time_offset + demo time).
+msg::RobotState make_state(const std::string& robot_id, const Demonstration& demo, std::size_t i,
+                           double time_offset, std::uint64_t sequence);
+
+/// Joint velocities [rad/s] the operator produces with the instructed stick deflections, read
+/// in the robot's control pattern (sticks matched by stick and axis name).
+Eigen::VectorXd stick_velocities(const RobotModel& robot, const ControlPattern& pattern,
+                                 const msg::Instruction& instruction);
+
+class SimNode : public app::Application {
+ public:
+  explicit SimNode(SimNodeConfig config);
+  ~SimNode() override;
+  void run() override;
+
+ private:
+  void publish_task(const Demonstration& demo);
+  void replay();
+  void follow();
+  void wait_for_readers();
+  void publish_demo_event(msg::DemoEventKind kind, const std::string& demo_id,
+                          const Demonstration& demo, std::uint64_t count,
+                          const msg::RobotState* state);
+
+  SimNodeConfig config_;
+  RobotModel robot_;
+  std::vector<Demonstration> demos_;
+  std::uint64_t sequence_ = 0;
+  std::uint64_t revision_ = 0;
+  std::map<std::string, std::uint64_t> counters_;
+
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<msg::RobotStatePubSubType>> state_out_;
+  std::unique_ptr<dds::Writer<msg::TaskConfigPubSubType>> task_out_;
+  std::unique_ptr<dds::Writer<msg::DemoEventPubSubType>> demo_out_;  // only with publish_demos
+  std::unique_ptr<dds::Reader<msg::InstructionPubSubType>> instruction_in_;  // follow mode
+  std::unique_ptr<app::StatusReporter> status_;
+};
+
+}  // namespace coteach::sim_node

@@ -1,0 +1,73 @@
+# DDS tests: loopback only, one unique domain per test (test_dds_util.hpp), environment that Fast
+# DDS would read cleared, run in a directory without DEFAULT_FASTRTPS_PROFILES.xml.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(dds_test_dir ${CMAKE_CURRENT_BINARY_DIR}/run)
+file(MAKE_DIRECTORY ${dds_test_dir})
+set(dds_test_env "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
+
+add_executable(test_dds_pubsub test_dds_pubsub.cpp)
+target_link_libraries(test_dds_pubsub PRIVATE coteach_dds GTest::gtest_main)
+gtest_discover_tests(test_dds_pubsub WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 60 ENVIRONMENT_MODIFICATION "${dds_test_env}"
+  RESOURCE_LOCK dds_pubsub_domains)
+
+add_executable(test_app_config test_app_config.cpp)
+target_link_libraries(test_app_config PRIVATE coteach_app GTest::gtest_main)
+gtest_discover_tests(test_app_config WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+# Pure hot-swap logic: no DDS traffic, but kept with the service's other tests.
+add_executable(test_policy_switch test_policy_switch.cpp)
+target_link_libraries(test_policy_switch PRIVATE coteach_policy_server coteach_sim
+  GTest::gtest_main)
+gtest_discover_tests(test_policy_switch WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 120 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+# Bench: the real service binaries as processes.
+add_executable(test_bench_services test_bench_services.cpp)
+target_link_libraries(test_bench_services PRIVATE coteach_policy_server coteach_sim_node coteach_sim
+  nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(test_bench_services PRIVATE
+  COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  COTEACH_POLICY_SERVER_EXE="$<TARGET_FILE:coteach-policy-server>"
+  COTEACH_SIM_EXE="$<TARGET_FILE:coteach-sim>"
+  COTEACH_TRAINER_EXE="$<TARGET_FILE:coteach-trainer>"
+  COTEACH_DISPLAY_EXE="$<TARGET_FILE:coteach-display>"
+  COTEACH_INGEST_EXE="$<TARGET_FILE:coteach-ingest>"
+  COTEACH_SEGMENTER_EXE="$<TARGET_FILE:coteach-segmenter>")
+add_dependencies(test_bench_services coteach-policy-server coteach-sim coteach-trainer
+  coteach-display coteach-ingest coteach-segmenter)
+gtest_discover_tests(test_bench_services WORKING_DIRECTORY ${dds_test_dir}
+  DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 180 ENVIRONMENT_MODIFICATION "${dds_test_env}"
+  RESOURCE_LOCK dds_bench_instructions)
+
+add_executable(test_service_configs test_service_configs.cpp)
+target_link_libraries(test_service_configs PRIVATE coteach_policy_server coteach_sim_node
+  coteach_trainer coteach_display coteach_ingest coteach_segmenter GTest::gtest_main)
+target_compile_definitions(test_service_configs PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_service_configs WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+add_executable(test_service_cores test_service_cores.cpp)
+target_link_libraries(test_service_cores PRIVATE coteach_policy_server coteach_ingest
+  coteach_display coteach_sim GTest::gtest_main)
+gtest_discover_tests(test_service_cores WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+# Leak detector: the loopback round trip and a real policy-server + simulator bench, run in a
+# private network namespace; not one packet may leave through its non-loopback interface.
+# Shares domains (and thus /dev/shm port files) with the tests it reruns: RESOURCE_LOCK.
+add_test(NAME dds.network_leak.pubsub
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_network_leak.sh $<TARGET_FILE:test_dds_pubsub>
+          DdsPubSub.LoopbackRoundTripReliable:DdsPubSub.LatestValueReachesLateJoiner)
+add_test(NAME dds.network_leak.bench
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_network_leak.sh
+          $<TARGET_FILE:test_bench_services> BenchTest.InstructionsEqualOfflineInstructor)
+set_tests_properties(dds.network_leak.pubsub dds.network_leak.bench PROPERTIES
+  LABELS dds TIMEOUT 120 SKIP_RETURN_CODE 77 WORKING_DIRECTORY ${dds_test_dir}
+  ENVIRONMENT_MODIFICATION "${dds_test_env}")
+set_tests_properties(dds.network_leak.pubsub PROPERTIES RESOURCE_LOCK dds_pubsub_domains)
+set_tests_properties(dds.network_leak.bench PROPERTIES RESOURCE_LOCK dds_bench_instructions)

@@ -1,0 +1,132 @@
+// Pure parts of the services, without DDS: demo reassembly (ingest), display model, conversion of
+// instructions for the wire (policy server), model store.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <unistd.h>
+
+#include "coteach/app/model_store.hpp"
+#include "coteach/sim/excavator_sim.hpp"
+#include "demo_assembler.hpp"
+#include "display_model.hpp"
+#include "policy_server_node.hpp"
+
+namespace coteach {
+namespace {
+
+msg::DemoEvent event(msg::DemoEventKind kind, const std::string& demo, std::uint64_t count = 0,
+                     double stamp = 0.0) {
+  msg::DemoEvent e;
+  e.robot_id("r1");
+  e.demo_id(demo);
+  e.kind(kind);
+  e.sample_count(count);
+  if (kind == msg::DEMO_BEGIN) {
+    msg::TaskObject pile;
+    pile.name("pile");
+    pile.position({0.5, 0.0, 0.0});
+    e.objects({pile});
+  }
+  if (kind == msg::DEMO_SAMPLE) {
+    e.state().robot_id("r1");
+    e.state().stamp(stamp);
+    e.state().position({0.0, 0.1, -1.0, 0.2});
+    e.state().velocity({0.0, 0.3, 0.0, 0.0});
+  }
+  return e;
+}
+
+TEST(DemoAssembler, CompleteDemoWithTaskObjects) {
+  const RobotModel robot = sim::default_excavator();
+  ingest::DemoAssembler a(robot);
+  EXPECT_TRUE(a.feed(event(msg::DEMO_BEGIN, "d1")).empty());
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_TRUE(a.feed(event(msg::DEMO_SAMPLE, "d1", 0, 0.04 * i)).empty());
+  }
+  const auto done = a.feed(event(msg::DEMO_END, "d1", 5));
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_TRUE(done[0].complete) << done[0].problem;
+  EXPECT_EQ(done[0].demo.size(), 5u);
+  EXPECT_DOUBLE_EQ(done[0].demo.velocity(2, 1), 0.3);
+  ASSERT_EQ(done[0].demo.objects.size(), 1u);
+  EXPECT_EQ(done[0].demo.objects[0].name, "pile");
+}
+
+TEST(DemoAssembler, MissingSamplesAndInterruptionsAreIncomplete) {
+  const RobotModel robot = sim::default_excavator();
+  ingest::DemoAssembler a(robot);
+  a.feed(event(msg::DEMO_BEGIN, "d1"));
+  for (int i = 0; i < 4; ++i) a.feed(event(msg::DEMO_SAMPLE, "d1", 0, 0.04 * i));
+  auto done = a.feed(event(msg::DEMO_END, "d1", 5));  // one lost
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_FALSE(done[0].complete);
+  EXPECT_NE(done[0].problem.find("announced 5"), std::string::npos);
+  a.feed(event(msg::DEMO_BEGIN, "d2"));
+  a.feed(event(msg::DEMO_SAMPLE, "d2", 0, 0.0));
+  done = a.feed(event(msg::DEMO_BEGIN, "d3"));
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_FALSE(done[0].complete);
+  EXPECT_EQ(done[0].demo_id, "d2");
+  EXPECT_EQ(a.feed(event(msg::DEMO_END, "d3", 0)).size(), 1u);
+  EXPECT_EQ(ingest::safe_file_stem("../a b"), "_._a_b");  // no separator, not hidden
+}
+
+TEST(DisplayModel, LogsChangesNotEverySample) {
+  display::DisplayModel m;
+  msg::Instruction i;
+  i.robot_id("r1");
+  i.status(msg::INSTRUCTION_OK);
+  i.policy_version(1);
+  i.instructed_primitive("2322");
+  EXPECT_EQ(m.update(i).size(), 2u);  // status + instruction
+  EXPECT_TRUE(m.update(i).empty());
+  i.instructed_primitive("2212");
+  EXPECT_EQ(m.update(i).size(), 1u);
+  i.erroneous(true);
+  i.current_primitive("1222");
+  EXPECT_EQ(m.update(i).size(), 1u);
+  const auto j = m.to_json();
+  EXPECT_EQ(j["robots"]["r1"]["instructions"], 4);
+  EXPECT_EQ(j["robots"]["r1"]["erroneous_actions"], 1);
+  EXPECT_EQ(j["robots"]["r1"]["instruction"]["instructed"], "2212");
+}
+
+TEST(PolicyServerConvert, JointsAndSticksFollowThePattern) {
+  const RobotModel robot = sim::default_excavator();
+  Instruction in;
+  in.instructed = primitive_from_string("2312", 4);
+  in.current = primitive_from_string("2222", 4);
+  in.ranked = {in.instructed};
+  in.desired_velocity = Eigen::Vector4d(0.0, -0.3, 0.4, 0.0);
+  in.joystick = {0.0, 0.5, 0.5, 0.0};
+  in.confidence = 0.7;
+  msg::Instruction out;
+  policy_server::fill_instruction(in, robot, *robot.find_pattern("iso"), out);
+  EXPECT_EQ(out.instructed_primitive(), "2312");
+  ASSERT_EQ(out.joints().size(), 4u);
+  EXPECT_EQ(out.joints()[1].joint(), "boom");
+  EXPECT_EQ(out.joints()[1].direction(), -1);
+  EXPECT_DOUBLE_EQ(out.joints()[1].magnitude(), 0.3);
+  EXPECT_EQ(out.joints()[2].direction(), 1);
+  EXPECT_EQ(out.joints()[0].direction(), 0);
+  ASSERT_EQ(out.sticks().size(), 4u);
+  EXPECT_EQ(out.sticks()[1].stick(), "left");
+  EXPECT_EQ(out.sticks()[1].axis(), "y");
+  EXPECT_DOUBLE_EQ(out.sticks()[1].deflection(), 0.5);
+}
+
+TEST(ModelStore, NewVersionsNeverOverwrite) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("coteach_store_new_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(app::store_new_version(dir, "a").version, 1u);
+  EXPECT_EQ(app::store_new_version(dir, "b").version, 2u);
+  EXPECT_EQ(app::store_new_version(dir, "c", 10).version, 10u);
+  const auto entries = app::scan_store(dir);
+  ASSERT_EQ(entries.size(), 3u);
+  EXPECT_EQ(entries[0].path.filename(), "policy-v000001.yaml");
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace coteach

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "coteach/core/evaluation.hpp"
+#include "coteach/io/text_file.hpp"
 #include "coteach/core/inference.hpp"
 #include "coteach/io/atomic_file.hpp"
 #include "coteach/io/error.hpp"
@@ -34,13 +35,6 @@ std::string num(double v, int digits = 9) {
   return buf;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw io::InputError(p.string(), 0, "", "cannot open file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 /// The dataset's objects in the policy's order (matched by name), or an error naming the manifest.
 std::vector<TaskObject> objects_for_policy(const io::Dataset& ds, std::size_t demo,
@@ -117,7 +111,7 @@ int simulate(const SimulateArgs& args) {
                                        : sim::simulate_generic(robot, opts);
   fs::create_directories(args.out);
   // The dataset carries its own copy of the robot description: it stays valid when moved.
-  io::write_file_atomic(args.out / "robot.yaml", read_text(robot_path));
+  io::write_file_atomic(args.out / "robot.yaml", io::read_text_file(robot_path));
   sim::write_dataset(args.out, ds, "robot.yaml");
   std::size_t samples = 0;
   double duration = 0;
@@ -250,7 +244,7 @@ int evaluate(const fs::path& policy_path, const fs::path& manifest, bool json) {
 }
 
 int inspect(const fs::path& policy_path, bool json) {
-  const std::string text = read_text(policy_path);
+  const std::string text = io::read_text_file(policy_path);
   const InstructionPolicy p = io::parse_policy(text, policy_path.string(), nullptr);
   const std::string hash = io::policy_content_hash(text.substr(0, text.rfind("content_hash:")));
   const std::size_t dof = p.dof;

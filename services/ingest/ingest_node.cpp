@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "coteach/dds/qos.hpp"
+#include "coteach/io/text_file.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/atomic_file.hpp"
 #include "coteach/io/demo_csv.hpp"
@@ -18,12 +19,6 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 }  // namespace
 
@@ -52,7 +47,7 @@ IngestNode::IngestNode(IngestConfig config)
                                   robot_copy.string() + " of the existing dataset");
     }
   } else {
-    io::write_file_new(robot_copy, read_text(config_.robot));
+    io::write_file_new(robot_copy, io::read_text_file(config_.robot));
   }
   const fs::path manifest = config_.dataset_dir / "manifest.yaml";
   if (fs::exists(manifest)) {

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "coteach/dds/qos.hpp"
+#include "coteach/io/text_file.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/manifest.hpp"
 #include "coteach/io/params_yaml.hpp"
@@ -14,12 +15,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::optional<std::filesystem::file_time_type> modified(const std::filesystem::path& p) {
-  std::error_code ec;
-  const auto t = std::filesystem::last_write_time(p, ec);
-  if (ec) return std::nullopt;
-  return t;
-}
 
 }  // namespace
 
@@ -104,7 +99,7 @@ SegmenterNode::~SegmenterNode() {
 }
 
 void SegmenterNode::segment_and_publish() {
-  manifest_time_ = modified(config_.manifest);
+  manifest_time_ = io::last_modified(config_.manifest);
   try {
     const io::Dataset ds = io::load_dataset(config_.manifest);
     const SegmentationModel model = fit_segmentation(ds.robot, ds.demos, params_.segmentation);
@@ -146,7 +141,7 @@ void SegmenterNode::run() {
                      counters_, last_error_);
     if (wait_for_stop(tick)) break;
     if (watch_period.count() > 0) {
-      const auto t = modified(config_.manifest);
+      const auto t = io::last_modified(config_.manifest);
       if (t && t != manifest_time_) {
         spdlog::info("manifest changed, segmenting again");
         segment_and_publish();

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "coteach/dds/qos.hpp"
+#include "coteach/io/text_file.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/error.hpp"
 #include "coteach/io/manifest.hpp"
@@ -19,20 +20,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw io::InputError(p.string(), 0, "", "cannot open file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
-std::optional<std::filesystem::file_time_type> modified(const std::filesystem::path& p) {
-  std::error_code ec;
-  const auto t = std::filesystem::last_write_time(p, ec);
-  if (ec) return std::nullopt;
-  return t;
-}
 
 }  // namespace
 
@@ -77,7 +65,7 @@ std::pair<app::StoreEntry, bool> store_if_new(const std::filesystem::path& store
   if (!entries.empty()) {
     std::string newest;
     try {
-      newest = read_text(entries.back().path);
+      newest = io::read_text_file(entries.back().path);
     } catch (const io::InputError&) {
       newest.clear();  // unreadable: store the new version after it
     }
@@ -126,7 +114,7 @@ void TrainerNode::publish(const app::StoreEntry& entry, const std::string& robot
 }
 
 void TrainerNode::train_and_publish() {
-  manifest_time_ = modified(config_.manifest);
+  manifest_time_ = io::last_modified(config_.manifest);
   try {
     const auto t0 = std::chrono::steady_clock::now();
     const TrainedText trained = train_from_manifest(config_.manifest, params_);
@@ -162,7 +150,7 @@ void TrainerNode::run() {
     const auto entries = app::scan_store(config_.model_store);
     if (!entries.empty()) {
       try {
-        const std::string text = read_text(entries.back().path);
+        const std::string text = io::read_text_file(entries.back().path);
         const InstructionPolicy p = io::parse_policy(text, entries.back().path.string(), nullptr);
         publish(entries.back(), p.robot_name, text);
       } catch (const std::exception& e) {
@@ -172,7 +160,7 @@ void TrainerNode::run() {
     }
   }
   if (config_.train_on_start) train_and_publish();
-  manifest_time_ = modified(config_.manifest);
+  manifest_time_ = io::last_modified(config_.manifest);
   const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
   const auto watch_period = std::chrono::milliseconds(config_.watch_period_ms);
   auto next_watch = dds::Clock::now() + watch_period;
@@ -184,7 +172,7 @@ void TrainerNode::run() {
     }
     if (watch_period.count() > 0 && dds::Clock::now() >= next_watch) {
       next_watch = dds::Clock::now() + watch_period;
-      const auto t = modified(config_.manifest);
+      const auto t = io::last_modified(config_.manifest);
       if (t && t != manifest_time_) {
         spdlog::info("manifest changed, retraining");
         train_and_publish();

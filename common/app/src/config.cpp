@@ -1,4 +1,5 @@
 #include "coteach/app/config.hpp"
+#include "coteach/io/text_file.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -36,11 +37,7 @@ ConfigMap ConfigMap::from_text(const std::string& text, const std::string& sourc
 }
 
 ConfigMap ConfigMap::load_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::InputError(path.string(), 0, "", "cannot open configuration file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return from_text(s.str(), path.string());
+  return from_text(io::read_text_file(path), path.string());
 }
 
 ConfigMap::ConfigMap(YAML::Node node, std::string source, std::string prefix,

@@ -1,4 +1,5 @@
 #include "coteach/io/manifest.hpp"
+#include "coteach/io/text_file.hpp"
 
 #include <fstream>
 #include <sstream>
@@ -39,13 +40,9 @@ bool same_names(const std::vector<TaskObject>& a, const std::vector<TaskObject>&
 }  // namespace
 
 Manifest load_manifest(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), 0, "", "cannot open file");
-  std::ostringstream text;
-  text << in.rdbuf();
-
+  const std::string text = read_text_file(path);
   const Reader r(path.string());
-  const Node root = r.parse(text.str());
+  const Node root = r.parse(text);
   r.check_keys(root, {"robot", "demos"});
 
   Manifest manifest;

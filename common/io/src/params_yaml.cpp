@@ -1,4 +1,5 @@
 #include "coteach/io/params_yaml.hpp"
+#include "coteach/io/text_file.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -138,11 +139,7 @@ PolicyParams parse_policy_params(const std::string& yaml_text, const std::string
 }
 
 PolicyParams load_policy_params(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), 0, "", "cannot open file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse_policy_params(s.str(), path.string());
+  return parse_policy_params(read_text_file(path), path.string());
 }
 
 std::string policy_params_to_yaml(const PolicyParams& params) {

@@ -1,4 +1,5 @@
 #include "coteach/io/policy_yaml.hpp"
+#include "coteach/io/text_file.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -260,13 +261,6 @@ void check_content_hash(const Reader& r, const std::string& text) {
   }
 }
 
-std::string read_text_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), 0, "", "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 }  // namespace
 

@@ -1,4 +1,5 @@
 #include "coteach/io/robot_yaml.hpp"
+#include "coteach/io/text_file.hpp"
 
 #include <fstream>
 #include <sstream>
@@ -124,14 +125,6 @@ ControlPattern parse_pattern(const Reader& r, const std::string& name, const Nod
   return pattern;
 }
 
-std::string read_text_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), 0, "", "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(path.string(), 0, "", "cannot read file");
-  return ss.str();
-}
 
 }  // namespace
 

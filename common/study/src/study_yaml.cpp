@@ -1,4 +1,5 @@
 #include "coteach/study/study_yaml.hpp"
+#include "coteach/io/text_file.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -200,11 +201,7 @@ StudyConfig parse_study_config(const std::string& text, const std::string& sourc
 }
 
 StudyConfig load_study_config(const std::filesystem::path& path, const StudyConfig& defaults) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::InputError(path.string(), 0, "", "cannot open the file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_study_config(text.str(), path.string(), defaults);
+  return parse_study_config(io::read_text_file(path), path.string(), defaults);
 }
 
 }  // namespace coteach::study

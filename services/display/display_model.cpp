@@ -8,6 +8,7 @@ const char* to_string(msg::InstructionStatus status) {
     case msg::INSTRUCTION_NO_POLICY: return "no-policy";
     case msg::INSTRUCTION_NO_TASK: return "no-task";
     case msg::INSTRUCTION_STALE_STATE: return "stale-state";
+    case msg::INSTRUCTION_BAD_STATE: return "bad-state";
   }
   return "unknown";
 }

@@ -14,6 +14,24 @@ namespace {
 
 using namespace std::chrono_literals;
 
+// Why a live state cannot be used, or empty when it can.
+std::string state_problem(const msg::RobotState& state, std::size_t dof) {
+  if (state.velocity().size() != dof) {
+    return std::to_string(state.velocity().size()) + " velocities, the robot has " +
+           std::to_string(dof) + " joints";
+  }
+  for (std::size_t j = 0; j < dof; ++j) {
+    if (!std::isfinite(state.velocity()[j])) return "velocity " + std::to_string(j) + " not finite";
+  }
+  const auto& p = state.pose();
+  if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()) ||
+      !std::isfinite(p.pitch())) {
+    return "end-effector pose not finite";
+  }
+  if (!std::isfinite(state.stamp())) return "stamp not finite";
+  return {};
+}
+
 }  // namespace
 
 PolicyServerConfig load_policy_server_config(const app::LaunchOptions& options) {
@@ -268,12 +286,13 @@ void PolicyServerNode::handle_state(const msg::RobotState& state) {
     out.status(msg::INSTRUCTION_NO_POLICY);
   } else if (!s.instructor) {
     out.status(msg::INSTRUCTION_NO_TASK);
-  } else if (state.velocity().size() != robot_.dof()) {
+  } else if (const std::string bad = state_problem(state, robot_.dof()); !bad.empty()) {
+    // Rejected before it reaches the Instructor, whose state it would corrupt; still answered,
+    // so the operator's display knows this sample was not usable.
     ++counters_["states_malformed"];
-    note_error("robot '" + state.robot_id() + "': state with " +
-               std::to_string(state.velocity().size()) + " velocities, robot has " +
-               std::to_string(robot_.dof()) + " joints");
-    return;
+    note_error("robot '" + state.robot_id() + "': state " +
+               std::to_string(state.sequence_number()) + " rejected: " + bad);
+    out.status(msg::INSTRUCTION_BAD_STATE);
   } else {
     const Pose pose(state.pose().x(), state.pose().y(), state.pose().z(), state.pose().pitch());
     const Instruction& ins = s.instructor->step(state.stamp(), state.velocity().data(), pose);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -731,7 +732,8 @@ TEST_F(BenchTest, SimulatedOperatorFollowsInstructions) {
   EXPECT_EQ(server.stop(SIGTERM, 2s), std::optional<int>(0)) << log_of("ps");
 }
 
-// This process plays the robot: no-task, ok and stale-state answers of a real policy server.
+// This process plays the robot: no-task, ok, stale-state and bad-state answers of a real policy
+// server.
 TEST_F(BenchTest, PolicyServerReportsNoTaskAndStaleState) {
   open_participant(kDomainBenchStatuses);
   const TrainedPolicy trained = train_test_policy(robot_, 81);
@@ -813,6 +815,29 @@ TEST_F(BenchTest, PolicyServerReportsNoTaskAndStaleState) {
   send(3);
   EXPECT_TRUE(wait_for(msg::INSTRUCTION_OK, 3s));
   EXPECT_NE(log_of("ps").find("no object 'truck'"), std::string::npos) << log_of("ps");
+  // Bad input on the wire: NaN velocity, NaN pose, wrong joint count. Each is answered as
+  // bad-state and the server goes on serving the next good sample.
+  auto send_bad = [&](int kind) {
+    msg::RobotState st;
+    st.robot_id("r7");
+    st.stamp(0.04 * static_cast<double>(seq));
+    st.sequence_number(seq++);
+    st.velocity(kind == 2 ? std::vector<double>{0.0, 0.0} : std::vector<double>{0.0, 0.0, 0.0, 0.0});
+    if (kind == 0) st.velocity()[1] = std::nan("");
+    st.pose().x(kind == 1 ? std::nan("") : 0.4);
+    st.pose().z(0.1);
+    ASSERT_EQ(states.write(st), ReturnCode_t::RETCODE_OK);
+    std::this_thread::sleep_for(40ms);
+  };
+  for (int kind = 0; kind < 3; ++kind) {
+    send_bad(kind);
+    EXPECT_TRUE(wait_for(msg::INSTRUCTION_BAD_STATE, 3s)) << "kind " << kind << log_of("ps");
+  }
+  send(3);
+  EXPECT_TRUE(wait_for(msg::INSTRUCTION_OK, 3s)) << log_of("ps");
+  EXPECT_NE(log_of("ps").find("velocity 1 not finite"), std::string::npos) << log_of("ps");
+  EXPECT_NE(log_of("ps").find("end-effector pose not finite"), std::string::npos);
+  EXPECT_NE(log_of("ps").find("2 velocities, the robot has 4 joints"), std::string::npos);
   EXPECT_EQ(server.stop(SIGTERM, 2s), std::optional<int>(0)) << log_of("ps");
 }
 

@@ -25,10 +25,8 @@ namespace fs = std::filesystem;
 IngestConfig load_ingest_config(const app::LaunchOptions& options) {
   IngestConfig c;
   app::ConfigMap m = app::load_config(options, c.common, "ingest");
-  if (!m.has("robot")) m.fail("robot", "missing required key (robot description file)");
-  m.optional_path("robot", c.robot);
-  if (!m.has("dataset_dir")) m.fail("dataset_dir", "missing required key (dataset directory)");
-  m.optional_path("dataset_dir", c.dataset_dir);
+  m.required_path("robot", c.robot, "robot description file");
+  m.required_path("dataset_dir", c.dataset_dir, "dataset directory");
   m.optional("robot_ids", c.robot_ids);
   m.optional("status_period_ms", c.status_period_ms);
   if (c.status_period_ms < 10) m.fail("status_period_ms", "must be >= 10");

@@ -37,8 +37,7 @@ std::string state_problem(const msg::RobotState& state, std::size_t dof) {
 PolicyServerConfig load_policy_server_config(const app::LaunchOptions& options) {
   PolicyServerConfig c;
   app::ConfigMap m = app::load_config(options, c.common, "policy_server");
-  if (!m.has("robot")) m.fail("robot", "missing required key (robot description file)");
-  m.optional_path("robot", c.robot);
+  m.required_path("robot", c.robot, "robot description file");
   m.optional("pattern", c.pattern);
   m.optional_path("model_store", c.model_store);
   m.optional("robot_ids", c.robot_ids);

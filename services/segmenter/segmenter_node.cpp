@@ -15,14 +15,12 @@ namespace {
 
 using namespace std::chrono_literals;
 
-
 }  // namespace
 
 SegmenterConfig load_segmenter_config(const app::LaunchOptions& options) {
   SegmenterConfig c;
   app::ConfigMap m = app::load_config(options, c.common, "segmenter");
-  if (!m.has("manifest")) m.fail("manifest", "missing required key (dataset manifest)");
-  m.optional_path("manifest", c.manifest);
+  m.required_path("manifest", c.manifest, "dataset manifest");
   m.optional_path("params", c.params);
   m.optional("watch_period_ms", c.watch_period_ms);
   if (c.watch_period_ms < 0) m.fail("watch_period_ms", "must be >= 0");

@@ -20,18 +20,14 @@ namespace {
 
 using namespace std::chrono_literals;
 
-
-
 }  // namespace
 
 TrainerConfig load_trainer_config(const app::LaunchOptions& options) {
   TrainerConfig c;
   app::ConfigMap m = app::load_config(options, c.common, "trainer");
-  if (!m.has("manifest")) m.fail("manifest", "missing required key (dataset manifest)");
-  m.optional_path("manifest", c.manifest);
+  m.required_path("manifest", c.manifest, "dataset manifest");
   m.optional_path("params", c.params);
-  if (!m.has("model_store")) m.fail("model_store", "missing required key (model store directory)");
-  m.optional_path("model_store", c.model_store);
+  m.required_path("model_store", c.model_store, "model store directory");
   m.optional("train_on_start", c.train_on_start);
   m.optional("republish_newest", c.republish_newest);
   m.optional("watch_period_ms", c.watch_period_ms);

@@ -116,6 +116,12 @@ void ConfigMap::optional_path(const std::string& key, std::filesystem::path& val
   value = p.is_relative() && !base_dir_.empty() ? base_dir_ / p : p;
 }
 
+void ConfigMap::required_path(const std::string& key, std::filesystem::path& value,
+                              const std::string& what) {
+  if (!has(key)) fail(key, "missing required key (" + what + ")");
+  optional_path(key, value);
+}
+
 ConfigMap& ConfigMap::child(const std::string& key) {
   YAML::Node n = get(key).value_or(YAML::Node(YAML::NodeType::Null));
   if (!n.IsMap() && !n.IsNull()) fail(key, "expected a mapping");

@@ -41,6 +41,9 @@ class ConfigMap {
   void required(const std::string& key, T& value);
   /// A path, resolved against the directory of the configuration file when relative.
   void optional_path(const std::string& key, std::filesystem::path& value);
+  /// Like optional_path, but a missing key is an error "missing required key (what)".
+  void required_path(const std::string& key, std::filesystem::path& value,
+                     const std::string& what);
 
   /// The nested mapping under key (an empty one when absent). Its keys are checked by its own
   /// finish(), which this finish() calls for every child taken.

@@ -10,7 +10,9 @@ inline void clear_dds_environment() {
   ::unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
 }
 
-/// Domain ids of the DDS tests; every test has its own, so tests can run in parallel.
+/// Domain ids of the DDS tests; every test has its own, so tests can run in parallel. Ranges
+/// (Fast DDS allows 0..232): 171-179 pub/sub, 180-199 service bench tests, 200-209 browser display
+/// tests, 210-219 performance bench, 220-229 demo and recovery tests.
 enum TestDomain : int {
   kDomainRoundTrip = 171,
   kDomainLatestLateJoin = 172,

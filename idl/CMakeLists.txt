@@ -5,7 +5,7 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
-set(idl_names Common RobotState TaskConfig PolicyModel Instruction Status Segments)
+set(idl_names Common RobotState TaskConfig PolicyModel Instruction Status Segments Dataset)
 set(gen_root ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(gen_dir ${gen_root}/coteach/msg)
 set(idl_files)

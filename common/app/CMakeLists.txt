@@ -5,7 +5,9 @@ add_library(coteach_app STATIC
   src/config.cpp
   src/status.cpp
   src/model_store.cpp
+  src/demo_stream.cpp
+  src/wire.cpp
 )
 target_include_directories(coteach_app PUBLIC include ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(coteach_app PUBLIC coteach_dds coteach_io yaml-cpp spdlog::spdlog
+target_link_libraries(coteach_app PUBLIC coteach_dds coteach_io coteach_core yaml-cpp spdlog::spdlog
   PRIVATE CLI11::CLI11)

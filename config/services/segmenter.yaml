@@ -1,10 +1,10 @@
-# coteach-segmenter: segmentation model + per-demo segments of a dataset on DDS.
+# coteach-segmenter: demonstrations of announced datasets -> segmentation model + per-demo segments.
 name: segmenter
 log_level: info
 network:
   domain: 0
   mode: loopback
-manifest: /var/lib/coteach/data/manifest.yaml  # required
+datasets: []                   # dataset names to segment; empty = every announced one
 # params: training.yaml        # its segmentation section is used; defaults when absent
-watch_period_ms: 2000          # [ms] refit when the manifest changes; 0 = never
+request_period_ms: 1000        # [ms] ask ingest again for missing demos after this silence
 status_period_ms: 1000

@@ -1,9 +1,11 @@
 #pragma once
-// Segmenter: fits the action-primitive segmentation on a dataset manifest and publishes the
-// model and every demonstration's segments (durable, so a late viewer gets them all). Refits when
-// the manifest changes.
+// Segmenter: consumes the demonstrations of each announced dataset (rt/coteach/dataset +
+// rt/coteach/dataset/demo), and once it holds every demonstration of a revision, fits the
+// action-primitive segmentation and publishes the model and every demonstration's segments
+// (durable, so a trainer that starts later gets them all). What it lacks it asks ingest for
+// (rt/coteach/dataset/request), so a restarted segmenter is served again.
 //
-// Threading: one thread (run()); it has no readers.
+// Threading: listener threads only copy into the readers' queues; run() does the rest.
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -12,31 +14,47 @@
 #include <vector>
 
 #include "coteach/app/application.hpp"
+#include "coteach/app/demo_stream.hpp"
 #include "coteach/app/status.hpp"
 #include "coteach/core/policy.hpp"
-#include "coteach/core/segmentation.hpp"
 #include "coteach/dds/endpoints.hpp"
+#include "coteach/msg/DatasetPubSubTypes.h"
+#include "coteach/msg/RobotStatePubSubTypes.h"
 #include "coteach/msg/SegmentsPubSubTypes.h"
 
 namespace coteach::segmenter {
 
 struct SegmenterConfig {
   app::CommonConfig common;
-  std::filesystem::path manifest;  ///< dataset (required)
-  std::filesystem::path params;    ///< training parameters file (its segmentation part is used)
-  int watch_period_ms = 2000;      ///< [ms] manifest change polling; 0 = never refit
-  int status_period_ms = 1000;     ///< [ms]
+  std::vector<std::string> datasets;  ///< dataset names to segment; empty = every announced one
+  std::filesystem::path params;       ///< training parameters file (its segmentation part)
+  int request_period_ms = 1000;       ///< [ms] ask again for what is missing after this silence
+  int status_period_ms = 1000;        ///< [ms]
 };
 
 SegmenterConfig load_segmenter_config(const app::LaunchOptions& options);
 
-/// Wire form of a fitted model.
-msg::SegmentationModel model_message(const SegmentationModel& model, const RobotModel& robot,
-                                     const std::string& dataset, std::uint64_t revision);
-/// Wire form of one demo's segments.
-msg::DemoSegments segments_message(const std::vector<Segment>& segments, std::size_t dof,
-                                   const std::string& dataset, const std::string& demo_id,
-                                   std::uint64_t revision);
+/// What the segmenter holds of one dataset. Pure bookkeeping (no DDS); one thread.
+class DatasetCollector {
+ public:
+  /// A newer revision replaces the older one (its demos are dropped); returns true if taken.
+  bool announce(const msg::DatasetAnnouncement& a);
+  /// Keeps a complete demo of the current revision; returns false (and why) otherwise.
+  bool add(app::AssembledDemo demo, std::uint64_t revision, std::string* why);
+  bool has_announcement() const { return announcement_.has_value(); }
+  const msg::DatasetAnnouncement& announcement() const { return *announcement_; }
+  const RobotModel& robot() const { return robot_; }
+  std::vector<std::string> missing() const;
+  bool complete() const { return has_announcement() && missing().empty(); }
+  /// The demos in announcement order (only when complete()).
+  std::vector<Demonstration> demos() const;
+  void clear_demos() { demos_.clear(); }
+
+ private:
+  std::optional<msg::DatasetAnnouncement> announcement_;
+  RobotModel robot_;
+  std::map<std::string, Demonstration> demos_;
+};
 
 class SegmenterNode : public app::Application {
  public:
@@ -45,16 +63,33 @@ class SegmenterNode : public app::Application {
   void run() override;
 
  private:
-  void segment_and_publish();
+  struct Dataset {
+    DatasetCollector collector;
+    std::unique_ptr<app::DemoAssembler> assembler;
+    std::uint64_t done_revision = 0;  ///< published for this revision
+    dds::Clock::time_point last_activity{};
+  };
+
+  void on_stop() override { wakeup_.notify(); }
+  bool wanted(const std::string& dataset) const;
+  void on_announcement(const msg::DatasetAnnouncement& a);
+  void on_event(const msg::DemoEvent& e);
+  void segment_and_publish(const std::string& name, Dataset& d);
+  void request_missing(const std::string& name, Dataset& d);
 
   SegmenterConfig config_;
   PolicyParams params_;
-  std::optional<std::filesystem::file_time_type> manifest_time_;
+  std::map<std::string, Dataset> datasets_;
   std::uint64_t revision_ = 0;
+  std::uint64_t requests_ = 0;
   std::map<std::string, std::uint64_t> counters_;
   std::string last_error_;
 
+  dds::Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Reader<msg::DatasetAnnouncementPubSubType>> dataset_in_;
+  std::unique_ptr<dds::Reader<msg::DemoEventPubSubType>> demo_in_;
+  std::unique_ptr<dds::Writer<msg::DatasetRequestPubSubType>> request_out_;
   std::unique_ptr<dds::Writer<msg::SegmentationModelPubSubType>> model_out_;
   std::unique_ptr<dds::Writer<msg::DemoSegmentsPubSubType>> segments_out_;
   std::unique_ptr<app::StatusReporter> status_;

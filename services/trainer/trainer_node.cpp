@@ -2,36 +2,39 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <sstream>
 
+#include "coteach/app/wire.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/io/text_file.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/error.hpp"
+#include "coteach/io/robot_yaml.hpp"
 #include "coteach/io/manifest.hpp"
 #include "coteach/io/params_yaml.hpp"
 #include "coteach/io/policy_yaml.hpp"
-#include "coteach/io/robot_yaml.hpp"
 
 namespace coteach::trainer {
 namespace {
 
 using namespace std::chrono_literals;
 
+constexpr int kMaxDatasets = 256;
+constexpr int kMaxDemoInstances = 8192;
+
 }  // namespace
 
 TrainerConfig load_trainer_config(const app::LaunchOptions& options) {
   TrainerConfig c;
   app::ConfigMap m = app::load_config(options, c.common, "trainer");
-  m.required_path("manifest", c.manifest, "dataset manifest");
+  m.optional("datasets", c.datasets);
   m.optional_path("params", c.params);
   m.required_path("model_store", c.model_store, "model store directory");
-  m.optional("train_on_start", c.train_on_start);
+  m.optional("retrain", c.retrain);
   m.optional("republish_newest", c.republish_newest);
-  m.optional("watch_period_ms", c.watch_period_ms);
-  if (c.watch_period_ms < 0) m.fail("watch_period_ms", "must be >= 0");
   m.optional("status_period_ms", c.status_period_ms);
   if (c.status_period_ms < 10) m.fail("status_period_ms", "must be >= 10");
   m.finish();
@@ -43,10 +46,66 @@ std::string text_content_hash(const std::string& text) {
   return io::policy_content_hash(pos == std::string::npos ? text : text.substr(0, pos));
 }
 
-TrainedText train_from_manifest(const std::filesystem::path& manifest, const PolicyParams& params) {
-  const io::Dataset ds = io::load_dataset(manifest);
-  InstructionPolicy policy = train_policy(ds.robot, ds.demos, params);
-  policy.robot_hash = io::robot_hash(ds.robot);
+// ---------------------------------------------------------------------------------------------
+// SegmentCollector
+
+bool SegmentCollector::announce(const msg::DatasetAnnouncement& a) {
+  if (announcement_ && a.revision() <= announcement_->revision()) return false;
+  announcement_ = a;
+  return true;
+}
+
+bool SegmentCollector::add(const msg::SegmentationModel& m) {
+  if (model_ && m.dataset_revision() < model_->dataset_revision()) return false;
+  if (model_ && m.dataset_revision() == model_->dataset_revision() &&
+      m.model_hash() == model_->model_hash()) {
+    return false;
+  }
+  model_ = m;
+  return true;
+}
+
+bool SegmentCollector::add(const msg::DemoSegments& s) {
+  auto it = segments_.find(s.demo_id());
+  if (it != segments_.end() && s.dataset_revision() < it->second.dataset_revision()) return false;
+  segments_[s.demo_id()] = s;
+  return true;
+}
+
+bool SegmentCollector::complete() const {
+  if (!announcement_ || !model_ || model_->dataset_revision() != announcement_->revision()) {
+    return false;
+  }
+  for (const auto& d : announcement_->demos()) {
+    const auto it = segments_.find(d.demo_id());
+    if (it == segments_.end() || it->second.dataset_revision() != announcement_->revision() ||
+        it->second.model_hash() != model_->model_hash()) {
+      return false;
+    }
+  }
+  return !announcement_->demos().empty();
+}
+
+TrainedText SegmentCollector::train(const PolicyParams& params) const {
+  const RobotModel robot = io::parse_robot(announcement_->robot_description(),
+                                           "dataset '" + announcement_->dataset() + "' robot");
+  const std::string hash = io::robot_hash(robot);
+  if (hash != announcement_->robot_hash()) {
+    throw std::invalid_argument("robot description does not match its robot_hash");
+  }
+  const SegmentationModel model = app::model_from_message(*model_, robot);
+  std::vector<SegmentedDemo> demos;
+  for (const auto& d : announcement_->demos()) {
+    const msg::DemoSegments& m = segments_.at(d.demo_id());
+    if (m.sample_count() != d.sample_count()) {
+      throw std::invalid_argument("segments of demo '" + d.demo_id() + "' cover " +
+                                  std::to_string(m.sample_count()) + " samples, the dataset " +
+                                  std::to_string(d.sample_count()));
+    }
+    demos.push_back(app::segmented_from_message(m, robot.dof()));
+  }
+  InstructionPolicy policy = train_policy_from_segments(robot, model, demos, params);
+  policy.robot_hash = hash;
   TrainedText out;
   out.robot_name = policy.robot_name;
   out.text = io::policy_to_yaml(policy);
@@ -72,21 +131,44 @@ std::pair<app::StoreEntry, bool> store_if_new(const std::filesystem::path& store
   return {app::store_new_version(store, text), true};
 }
 
+// ---------------------------------------------------------------------------------------------
+// TrainerNode
+
 TrainerNode::TrainerNode(TrainerConfig config) : config_(std::move(config)) {
   if (!config_.params.empty()) params_ = io::load_policy_params(config_.params);
   participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
+  auto& p = *participant_;
+  dataset_in_ = std::make_unique<dds::Reader<msg::DatasetAnnouncementPubSubType>>(
+      p, dds::topics::kDataset, dds::qos::latest_reader(kMaxDatasets), 1024);
+  model_in_ = std::make_unique<dds::Reader<msg::SegmentationModelPubSubType>>(
+      p, dds::topics::kSegmentationModel, dds::qos::latest_reader(kMaxDatasets), 1024);
+  segments_in_ = std::make_unique<dds::Reader<msg::DemoSegmentsPubSubType>>(
+      p, dds::topics::kSegments, dds::qos::latest_reader(kMaxDemoInstances), 65536);
   model_out_ = std::make_unique<dds::Writer<msg::PolicyModelPubSubType>>(
-      *participant_, dds::topics::kPolicyModel, dds::qos::latest_writer());
-  status_ = std::make_unique<app::StatusReporter>(*participant_, config_.common.name);
-  spdlog::info("trainer '{}' on domain {} ({}): {} -> {}", config_.common.name,
+      p, dds::topics::kPolicyModel, dds::qos::latest_writer());
+  status_ = std::make_unique<app::StatusReporter>(p, config_.common.name);
+  auto notify = [this] { wakeup_.notify(); };
+  dataset_in_->set_notify(notify);
+  model_in_->set_notify(notify);
+  segments_in_->set_notify(notify);
+  spdlog::info("trainer '{}' on domain {} ({}): model store {}", config_.common.name,
                config_.common.network.domain, dds::to_string(config_.common.network.mode),
-               config_.manifest.string(), config_.model_store.string());
+               config_.model_store.string());
 }
 
 TrainerNode::~TrainerNode() {
+  dataset_in_.reset();
+  model_in_.reset();
+  segments_in_.reset();
   model_out_.reset();
   status_.reset();
   participant_.reset();
+}
+
+bool TrainerNode::wanted(const std::string& dataset) const {
+  return config_.datasets.empty() ||
+         std::find(config_.datasets.begin(), config_.datasets.end(), dataset) !=
+             config_.datasets.end();
 }
 
 void TrainerNode::publish(const app::StoreEntry& entry, const std::string& robot_name,
@@ -109,16 +191,19 @@ void TrainerNode::publish(const app::StoreEntry& entry, const std::string& robot
                m.content_hash().substr(0, 12), robot_name);
 }
 
-void TrainerNode::train_and_publish() {
-  manifest_time_ = io::last_modified(config_.manifest);
+void TrainerNode::train_and_publish(const std::string& name, Dataset& d) {
+  d.trained_revision = d.collector.revision();
+  d.trained_model_hash = d.collector.model_hash();
   try {
     const auto t0 = std::chrono::steady_clock::now();
-    const TrainedText trained = train_from_manifest(config_.manifest, params_);
+    const TrainedText trained = d.collector.train(params_);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++counters_["trainings"];
-    spdlog::info("trained on {} demos, {} samples in {:.2f} s", trained.summary.demos,
-                 trained.summary.samples, seconds);
+    spdlog::info("dataset '{}' revision {}: trained on {} demos, {} samples, {} segments in "
+                 "{:.3f} s",
+                 name, d.trained_revision, trained.summary.demos, trained.summary.samples,
+                 trained.summary.segments, seconds);
     const auto [entry, written] = store_if_new(config_.model_store, trained.text);
     if (written) {
       ++counters_["versions_stored"];
@@ -131,12 +216,14 @@ void TrainerNode::train_and_publish() {
   } catch (const std::exception& e) {
     // The previous version stays published; the error is reported until a training succeeds.
     ++counters_["trainings_failed"];
-    last_error_ = std::string("training failed: ") + e.what();
+    last_error_ = "dataset '" + name + "' revision " + std::to_string(d.trained_revision) +
+                  ": training failed: " + e.what();
     spdlog::error("{}", last_error_);
   }
 }
 
 void TrainerNode::publish_status(msg::ServiceState state) {
+  counters_["datasets"] = datasets_.size();
   status_->publish(state, published_version_, counters_, last_error_);
 }
 
@@ -155,24 +242,37 @@ void TrainerNode::run() {
       }
     }
   }
-  if (config_.train_on_start) train_and_publish();
-  manifest_time_ = io::last_modified(config_.manifest);
   const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
-  const auto watch_period = std::chrono::milliseconds(config_.watch_period_ms);
-  auto next_watch = dds::Clock::now() + watch_period;
+  auto next_status = dds::Clock::now();
   while (!stop_requested()) {
-    publish_status(last_error_.empty() ? msg::SERVICE_RUNNING : msg::SERVICE_DEGRADED);
-    if (wait_for_stop(status_period < watch_period || watch_period.count() == 0 ? status_period
-                                                                               : watch_period)) {
-      break;
-    }
-    if (watch_period.count() > 0 && dds::Clock::now() >= next_watch) {
-      next_watch = dds::Clock::now() + watch_period;
-      const auto t = io::last_modified(config_.manifest);
-      if (t && t != manifest_time_) {
-        spdlog::info("manifest changed, retraining");
-        train_and_publish();
+    wakeup_.wait(50ms);
+    while (auto a = dataset_in_->try_take()) {
+      if (wanted(a->dataset()) && datasets_[a->dataset()].collector.announce(*a)) {
+        spdlog::info("dataset '{}' revision {}: {} demos announced", a->dataset(), a->revision(),
+                     a->demos().size());
       }
+    }
+    while (auto m = model_in_->try_take()) {
+      if (wanted(m->dataset())) datasets_[m->dataset()].collector.add(*m);
+    }
+    while (auto s = segments_in_->try_take()) {
+      if (!wanted(s->dataset())) continue;
+      datasets_[s->dataset()].collector.add(*s);
+      ++counters_["segment_messages"];
+    }
+    for (auto& [name, d] : datasets_) {
+      if (!d.collector.complete()) continue;
+      if (d.collector.revision() == d.trained_revision &&
+          d.collector.model_hash() == d.trained_model_hash) {
+        continue;
+      }
+      if (!config_.retrain && d.trained_revision != 0) continue;
+      train_and_publish(name, d);
+    }
+    const auto now = dds::Clock::now();
+    if (now >= next_status) {
+      publish_status(last_error_.empty() ? msg::SERVICE_RUNNING : msg::SERVICE_DEGRADED);
+      next_status = now + status_period;
     }
   }
   publish_status(msg::SERVICE_STOPPING);

@@ -1,10 +1,13 @@
 #pragma once
-// Trainer: trains an instruction policy from a dataset manifest, stores every new version in the
-// model store (atomic, never overwritten) and publishes it on rt/coteach/policy/model (durable,
-// so a policy server that starts later still gets it). Retrains when the manifest changes.
+// Trainer: collects the segments of each announced dataset (rt/coteach/dataset,
+// rt/coteach/segmentation/model, rt/coteach/segmentation/segments, all durable), and once it holds
+// the model and every demo's segments of a revision, trains DPMIRL and the instruction policy,
+// stores the new version in the model store (atomic, never overwritten) and publishes it on
+// rt/coteach/policy/model (durable, so a policy server that starts later still gets it).
 //
-// Threading: one thread (run()); training runs on it, so a stop request is honoured once the
-// training in progress has finished (seconds for the datasets of one site).
+// Threading: listener threads only copy into the readers' queues; run() does the rest, training
+// included (a stop request is honoured once a training in progress has finished: well under a
+// second for the datasets of one site).
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -17,18 +20,19 @@
 #include "coteach/app/status.hpp"
 #include "coteach/core/policy.hpp"
 #include "coteach/dds/endpoints.hpp"
+#include "coteach/msg/DatasetPubSubTypes.h"
 #include "coteach/msg/PolicyModelPubSubTypes.h"
+#include "coteach/msg/SegmentsPubSubTypes.h"
 
 namespace coteach::trainer {
 
 struct TrainerConfig {
   app::CommonConfig common;
-  std::filesystem::path manifest;     ///< dataset to train on (required)
+  std::vector<std::string> datasets;  ///< dataset names to train on; empty = every announced one
   std::filesystem::path params;       ///< training parameters file; empty = defaults
   std::filesystem::path model_store;  ///< where every version is kept (required)
-  bool train_on_start = true;
+  bool retrain = true;                ///< train again on every new revision of a dataset
   bool republish_newest = true;       ///< publish the newest stored version at start
-  int watch_period_ms = 2000;         ///< [ms] manifest change polling; 0 = never retrain
   int status_period_ms = 1000;        ///< [ms]
 };
 
@@ -42,9 +46,27 @@ struct TrainedText {
   TrainingSummary summary;
 };
 
-/// Loads the dataset and trains (the same code as `coteach train`). Throws io::InputError for
-/// bad input files.
-TrainedText train_from_manifest(const std::filesystem::path& manifest, const PolicyParams& params);
+/// What the trainer holds of one dataset; pure bookkeeping on the messages (no DDS).
+class SegmentCollector {
+ public:
+  /// Each keeps the newest message (by revision) and returns true if it changed what is held.
+  bool announce(const msg::DatasetAnnouncement& a);
+  bool add(const msg::SegmentationModel& m);
+  bool add(const msg::DemoSegments& s);
+  /// Model and every announced demo's segments of the current revision, all from that model.
+  bool complete() const;
+  std::uint64_t revision() const { return announcement_ ? announcement_->revision() : 0; }
+  std::string model_hash() const { return model_ ? model_->model_hash() : std::string(); }
+  std::size_t segments_held() const { return segments_.size(); }
+  /// Trains from what is held (complete() must be true). Throws std::invalid_argument for data
+  /// that does not fit the announced robot.
+  TrainedText train(const PolicyParams& params) const;
+
+ private:
+  std::optional<msg::DatasetAnnouncement> announcement_;
+  std::optional<msg::SegmentationModel> model_;
+  std::map<std::string, msg::DemoSegments> segments_;  // per demo id
+};
 
 /// Stores text as a new version unless the newest stored version has the same content (training
 /// is deterministic: unchanged data must not produce a new version). Returns the entry that
@@ -62,19 +84,31 @@ class TrainerNode : public app::Application {
   void run() override;
 
  private:
-  void train_and_publish();
+  struct Dataset {
+    SegmentCollector collector;
+    std::uint64_t trained_revision = 0;
+    std::string trained_model_hash;
+  };
+
+  void on_stop() override { wakeup_.notify(); }
+  bool wanted(const std::string& dataset) const;
+  void train_and_publish(const std::string& name, Dataset& d);
   void publish(const app::StoreEntry& entry, const std::string& robot_name,
                const std::string& text);
   void publish_status(msg::ServiceState state);
 
   TrainerConfig config_;
   PolicyParams params_;
-  std::optional<std::filesystem::file_time_type> manifest_time_;
+  std::map<std::string, Dataset> datasets_;
   std::uint64_t published_version_ = 0;
   std::map<std::string, std::uint64_t> counters_;
   std::string last_error_;
 
+  dds::Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Reader<msg::DatasetAnnouncementPubSubType>> dataset_in_;
+  std::unique_ptr<dds::Reader<msg::SegmentationModelPubSubType>> model_in_;
+  std::unique_ptr<dds::Reader<msg::DemoSegmentsPubSubType>> segments_in_;
   std::unique_ptr<dds::Writer<msg::PolicyModelPubSubType>> model_out_;
   std::unique_ptr<app::StatusReporter> status_;
 };

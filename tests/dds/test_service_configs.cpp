@@ -33,7 +33,10 @@ TEST(ServiceConfigs, ExamplesLoad) {
   EXPECT_EQ(display::load_display_config(with("display.yaml")).common.name, "display");
   const auto in = ingest::load_ingest_config(with("ingest.yaml"));
   EXPECT_TRUE(std::filesystem::exists(in.robot)) << in.robot;
-  EXPECT_EQ(segmenter::load_segmenter_config(with("segmenter.yaml")).watch_period_ms, 2000);
+  EXPECT_EQ(in.dataset, "data");  // dataset_dir's last component
+  EXPECT_EQ(in.journal, in.dataset_dir / "journal.jsonl");
+  EXPECT_EQ(segmenter::load_segmenter_config(with("segmenter.yaml")).request_period_ms, 1000);
+  EXPECT_TRUE(tr.retrain);
   const auto site = policy_server::load_policy_server_config(with("site-example.yaml"));
   EXPECT_EQ(site.common.network.mode, dds::NetworkMode::kSite);
   EXPECT_EQ(site.common.network.discovery_server, "10.20.0.2:11811");

@@ -7,8 +7,11 @@
 
 #include "coteach/app/model_store.hpp"
 #include "coteach/sim/excavator_sim.hpp"
-#include "demo_assembler.hpp"
+#include "coteach/app/demo_stream.hpp"
+#include "coteach/io/error.hpp"
 #include "display_model.hpp"
+#include "journal.hpp"
+#include "../unit/temp_dir.hpp"
 #include "policy_server_node.hpp"
 
 namespace coteach {
@@ -38,7 +41,7 @@ msg::DemoEvent event(msg::DemoEventKind kind, const std::string& demo, std::uint
 
 TEST(DemoAssembler, CompleteDemoWithTaskObjects) {
   const RobotModel robot = sim::default_excavator();
-  ingest::DemoAssembler a(robot);
+  app::DemoAssembler a(robot);
   EXPECT_TRUE(a.feed(event(msg::DEMO_BEGIN, "d1")).empty());
   for (int i = 0; i < 5; ++i) {
     EXPECT_TRUE(a.feed(event(msg::DEMO_SAMPLE, "d1", 0, 0.04 * i)).empty());
@@ -54,7 +57,7 @@ TEST(DemoAssembler, CompleteDemoWithTaskObjects) {
 
 TEST(DemoAssembler, MissingSamplesAndInterruptionsAreIncomplete) {
   const RobotModel robot = sim::default_excavator();
-  ingest::DemoAssembler a(robot);
+  app::DemoAssembler a(robot);
   a.feed(event(msg::DEMO_BEGIN, "d1"));
   for (int i = 0; i < 4; ++i) a.feed(event(msg::DEMO_SAMPLE, "d1", 0, 0.04 * i));
   auto done = a.feed(event(msg::DEMO_END, "d1", 5));  // one lost
@@ -68,7 +71,7 @@ TEST(DemoAssembler, MissingSamplesAndInterruptionsAreIncomplete) {
   EXPECT_FALSE(done[0].complete);
   EXPECT_EQ(done[0].demo_id, "d2");
   EXPECT_EQ(a.feed(event(msg::DEMO_END, "d3", 0)).size(), 1u);
-  EXPECT_EQ(ingest::safe_file_stem("../a b"), "_._a_b");  // no separator, not hidden
+  EXPECT_EQ(app::safe_file_stem("../a b"), "_._a_b");  // no separator, not hidden
 }
 
 TEST(DisplayModel, LogsChangesNotEverySample) {
@@ -126,6 +129,53 @@ TEST(ModelStore, NewVersionsNeverOverwrite) {
   ASSERT_EQ(entries.size(), 3u);
   EXPECT_EQ(entries[0].path.filename(), "policy-v000001.yaml");
   std::filesystem::remove_all(dir);
+}
+
+TEST(IngestJournal, KeepsRevisionsAcrossRestartsAndSurvivesATornLine) {
+  test::TempDir tmp;
+  const auto path = tmp.path() / "journal.jsonl";
+  const std::vector<ingest::JournalDemo> demos{{"a", "a.csv", 10, std::string(64, '1')},
+                                               {"b", "b.csv", 12, std::string(64, '2')}};
+  {
+    ingest::Journal j(path);
+    EXPECT_EQ(j.revision("data"), 0u);
+    j.record_announcement("data", 1, demos, 1.0);
+    j.record_publication("data", 1, "a", 10, "announce", 1.5);
+    j.record_announcement("data", 2, {demos[0]}, 2.0);
+  }
+  {
+    std::ofstream(path, std::ios::app) << R"({"event":"publish","dataset":"da)";  // killed here
+  }
+  ingest::Journal j(path);
+  EXPECT_EQ(j.revision("data"), 2u);
+  ASSERT_EQ(j.announced("data").size(), 1u);
+  EXPECT_EQ(j.announced("data")[0], demos[0]);
+  EXPECT_EQ(j.published_count(), 1u);
+  // The torn line is cut off: the next entry starts on a line of its own and reads back.
+  j.record_publication("data", 2, "a", 10, "request", 3.0);
+  EXPECT_EQ(ingest::Journal(path).published_count(), 2u);
+}
+
+TEST(IngestJournal, ACorruptEntryNamesFileAndLine) {
+  test::TempDir tmp;
+  const auto path = tmp.write("journal.jsonl",
+                              "{\"event\":\"announce\",\"dataset\":\"d\",\"revision\":1,"
+                              "\"demos\":[]}\nnot json\n{\"event\":\"publish\"}\n");
+  try {
+    ingest::Journal j(path);
+    FAIL() << "corrupt journal accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.file(), path.string());
+  }
+  tmp.write("journal.jsonl", "{\"event\":\"publish\",\"dataset\":\"d\"}\n");
+  try {
+    ingest::Journal j(path);
+    FAIL() << "entry without revision accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), 1);
+    EXPECT_EQ(e.field(), "revision");
+  }
 }
 
 }  // namespace

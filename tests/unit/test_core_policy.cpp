@@ -84,6 +84,81 @@ TEST(Policy, RejectsInconsistentObjects) {
   EXPECT_THROW(train_policy(robot, demos, PolicyParams{}, nullptr), std::invalid_argument);
 }
 
+TEST(VelocityStats, PooledSegmentsEqualTwoPassOverAllSamples) {
+  // Uneven runs with very different means: the case where a naive sum-of-squares formula loses
+  // digits. The pooled statistics must equal the two-pass ones over the concatenation.
+  Eigen::MatrixXd v(9, 2);
+  v << 1000.1, -3, 1000.2, -3.5, 1000.3, -2.5, 0.001, 7, 0.002, 7.5, 0.003, 6.5, 0.004, 7.25,
+      -5, 0, -5.5, 0.5;
+  VelocityStats pooled;
+  for (auto [b, e] : {std::pair<std::size_t, std::size_t>{0, 3}, {3, 7}, {7, 7}, {7, 9}}) {
+    pooled.add(VelocityStats::of_rows(v, b, e));
+  }
+  const VelocityStats all = VelocityStats::of_rows(v, 0, 9);
+  EXPECT_EQ(pooled.count, 9u);
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_NEAR(pooled.mean[j], all.mean[j], 1e-12 * std::abs(all.mean[j]) + 1e-15);
+    EXPECT_NEAR(pooled.m2[j], all.m2[j], 1e-10 * all.m2[j]);
+  }
+}
+
+TEST(Policy, TrainsFromSegmentsAsFromSamples) {
+  // Theta of every primitive equals the mean and variance over all samples of its segments,
+  // and training from segments (what the trainer service receives) equals train_policy.
+  const RobotModel robot = test::planar_robot(2);
+  std::vector<Demonstration> demos{sweep_demo(robot, 4), sweep_demo(robot, 3)};
+  for (auto& d : demos) {
+    for (Eigen::Index i = 0; i < d.velocity.rows(); ++i) d.velocity(i, 0) += 0.01 * ((i * 7) % 5);
+  }
+  PolicyParams params;
+  params.dpmirl.lambda = 0.002;
+  TrainingReport report;
+  const InstructionPolicy p = train_policy(robot, demos, params, &report);
+  for (const PrimitiveInfo& info : p.primitives) {
+    std::vector<Eigen::VectorXd> samples;
+    for (std::size_t d = 0; d < demos.size(); ++d) {
+      for (const Segment& s : report.segments[d]) {
+        if (s.primitive != info.code) continue;
+        for (std::size_t i = s.begin; i < s.end; ++i) {
+          samples.push_back(demos[d].velocity.row(static_cast<Eigen::Index>(i)).transpose());
+        }
+      }
+    }
+    ASSERT_EQ(samples.size(), info.samples);
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(2);
+    for (const auto& x : samples) mean += x;
+    mean /= static_cast<double>(samples.size());
+    Eigen::VectorXd var = Eigen::VectorXd::Zero(2);
+    for (const auto& x : samples) var += (x - mean).cwiseProduct(x - mean);
+    var = (var / static_cast<double>(samples.size())).cwiseMax(1e-12);
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_NEAR(info.velocity_mean[j], mean[j], 1e-12);
+      EXPECT_NEAR(info.velocity_variance[j], var[j], 1e-12);
+    }
+  }
+  const SegmentationModel model = fit_segmentation(robot, demos, params.segmentation);
+  std::vector<SegmentedDemo> segmented;
+  for (std::size_t d = 0; d < demos.size(); ++d) {
+    segmented.push_back(segment_for_training(model, demos[d], d));
+  }
+  PolicyParams other = params;
+  other.segmentation.eta = 0.9;  // replaced by the model's own parameters
+  const InstructionPolicy q = train_policy_from_segments(robot, model, segmented, other);
+  EXPECT_EQ(q.params.segmentation.eta, params.segmentation.eta);
+  ASSERT_EQ(q.primitive_count(), p.primitive_count());
+  for (std::size_t k = 0; k < p.primitive_count(); ++k) {
+    EXPECT_EQ(q.primitives[k].velocity_mean, p.primitives[k].velocity_mean);
+    EXPECT_EQ(q.primitives[k].velocity_variance, p.primitives[k].velocity_variance);
+  }
+  EXPECT_EQ(q.global_counts, p.global_counts);
+  EXPECT_EQ(q.summary.samples, p.summary.samples);
+  EXPECT_EQ(q.summary.duration, p.summary.duration);
+
+  // Statistics that do not belong to the segments are rejected, not pooled.
+  segmented[1].velocity[2].count += 1;
+  EXPECT_THROW(train_policy_from_segments(robot, model, segmented, params), std::invalid_argument);
+}
+
 TEST(Instructor, InstructsTheContextualSuccessorAndFlagsErrors) {
   const RobotModel robot = test::planar_robot(2);
   std::vector<Demonstration> demos{sweep_demo(robot, 4), sweep_demo(robot, 4)};

@@ -47,11 +47,65 @@ Eigen::MatrixXd InstructionPolicy::global_transitions() const {
   return smoothed_transitions(global_counts, params.smoothing);
 }
 
-InstructionPolicy train_policy(const RobotModel& robot, std::span<const Demonstration> demos,
-                               const PolicyParams& params, TrainingReport* report) {
+VelocityStats VelocityStats::of_rows(const Eigen::MatrixXd& velocity, std::size_t begin,
+                                     std::size_t end) {
+  VelocityStats s;
+  s.count = end - begin;
+  s.mean = Eigen::VectorXd::Zero(velocity.cols());
+  s.m2 = Eigen::VectorXd::Zero(velocity.cols());
+  if (s.count == 0) return s;
+  for (std::size_t i = begin; i < end; ++i) {
+    s.mean += velocity.row(static_cast<Eigen::Index>(i)).transpose();
+  }
+  s.mean /= static_cast<double>(s.count);
+  for (std::size_t i = begin; i < end; ++i) {
+    const Eigen::VectorXd d = velocity.row(static_cast<Eigen::Index>(i)).transpose() - s.mean;
+    s.m2 += d.cwiseProduct(d);
+  }
+  return s;
+}
+
+void VelocityStats::add(const VelocityStats& other) {
+  if (other.count == 0) return;
+  if (count == 0) {
+    *this = other;
+    return;
+  }
+  const double na = static_cast<double>(count);
+  const double nb = static_cast<double>(other.count);
+  const double n = na + nb;
+  const Eigen::VectorXd delta = other.mean - mean;
+  mean += delta * (nb / n);
+  m2 += other.m2 + delta.cwiseProduct(delta) * (na * nb / n);
+  count += other.count;
+}
+
+SegmentedDemo segment_for_training(const SegmentationModel& model, const Demonstration& demo,
+                                   std::size_t demo_index) {
+  SegmentedDemo out;
+  out.name = demo.name;
+  out.objects = demo.objects;
+  out.samples = demo.size();
+  out.duration = demo.size() > 0 ? demo.time.back() - demo.time.front() : 0.0;
+  out.segments = segment_demo(model, demo, demo_index);
+  out.velocity.reserve(out.segments.size());
+  for (const Segment& s : out.segments) {
+    out.velocity.push_back(VelocityStats::of_rows(demo.velocity, s.begin, s.end));
+  }
+  return out;
+}
+
+InstructionPolicy train_policy_from_segments(const RobotModel& robot,
+                                             const SegmentationModel& model,
+                                             std::span<const SegmentedDemo> demos,
+                                             PolicyParams params, TrainingReport* report) {
   if (demos.empty()) throw std::invalid_argument("training needs at least one demonstration");
   if (!(params.smoothing >= 0.0)) throw std::invalid_argument("smoothing must be >= 0");
   const std::size_t dof = robot.dof();
+  if (model.dof() != dof) {
+    throw std::invalid_argument("segmentation model has " + std::to_string(model.dof()) +
+                                " joints, the robot " + std::to_string(dof));
+  }
   const std::size_t n_objects = demos[0].objects.size();
   for (const auto& d : demos) {
     if (d.objects.size() != n_objects) {
@@ -64,66 +118,73 @@ InstructionPolicy train_policy(const RobotModel& robot, std::span<const Demonstr
                                     "' was expected");
       }
     }
+    if (d.velocity.size() != d.segments.size()) {
+      throw std::invalid_argument("demonstration '" + d.name +
+                                  "' lacks velocity statistics for some segments");
+    }
+    for (std::size_t i = 0; i < d.segments.size(); ++i) {
+      const VelocityStats& v = d.velocity[i];
+      if (v.count != d.segments[i].end - d.segments[i].begin ||
+          static_cast<std::size_t>(v.mean.size()) != dof ||
+          static_cast<std::size_t>(v.m2.size()) != dof) {
+        throw std::invalid_argument("demonstration '" + d.name + "' segment " +
+                                    std::to_string(i) + ": velocity statistics do not match");
+      }
+    }
   }
 
+  params.segmentation = model.params;
   InstructionPolicy p;
   p.robot_name = robot.name;
   p.dof = dof;
   p.params = params;
   for (const auto& o : demos[0].objects) p.object_names.push_back(o.name);
-  p.segmentation = fit_segmentation(robot, demos, params.segmentation);
+  p.segmentation = model;
 
-  std::vector<std::vector<Segment>> segments(demos.size());
   std::vector<DpmirlInput> inputs;
-  for (std::size_t d = 0; d < demos.size(); ++d) {
-    segments[d] = segment_demo(p.segmentation, demos[d], d);
-    for (const auto& s : segments[d]) inputs.push_back({s.start_pose, demos[d].objects});
-    p.summary.samples += demos[d].size();
-    p.summary.segments += segments[d].size();
-    p.summary.duration += demos[d].time.back() - demos[d].time.front();
+  for (const SegmentedDemo& d : demos) {
+    for (const auto& s : d.segments) inputs.push_back({s.start_pose, d.objects});
+    p.summary.samples += d.samples;
+    p.summary.segments += d.segments.size();
+    p.summary.duration += d.duration;
   }
   p.summary.demos = demos.size();
   DpmirlResult dp = dpmirl(inputs, n_objects, params.dpmirl);
   p.subgoals = dp.subgoals;
 
-  // Vocabulary sorted by digit string; theta pooled over the samples of each primitive.
+  // Vocabulary sorted by digit string; theta pooled over the samples of each primitive, in
+  // dataset order (demo by demo, segment by segment).
   std::map<std::string, PrimitiveCode> vocab;
-  for (const auto& segs : segments) {
-    for (const auto& s : segs) vocab.emplace(primitive_to_string(s.primitive, dof), s.primitive);
+  for (const auto& d : demos) {
+    for (const auto& s : d.segments) vocab.emplace(primitive_to_string(s.primitive, dof), s.primitive);
   }
   std::map<PrimitiveCode, std::size_t> index;
+  std::vector<VelocityStats> pooled;
   for (const auto& [text, code] : vocab) {
     index[code] = p.primitives.size();
     PrimitiveInfo info;
     info.code = code;
-    info.velocity_mean = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(dof));
-    info.velocity_variance = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(dof));
     p.primitives.push_back(info);
+    pooled.emplace_back();
   }
-  for (std::size_t d = 0; d < demos.size(); ++d) {
-    for (const auto& s : segments[d]) {
-      PrimitiveInfo& info = p.primitives[index[s.primitive]];
-      ++info.segments;
-      for (std::size_t i = s.begin; i < s.end; ++i) {
-        info.velocity_mean += demos[d].velocity.row(static_cast<Eigen::Index>(i)).transpose();
-      }
-      info.samples += s.end - s.begin;
+  for (const auto& d : demos) {
+    for (std::size_t i = 0; i < d.segments.size(); ++i) {
+      const std::size_t k = index[d.segments[i].primitive];
+      ++p.primitives[k].segments;
+      pooled[k].add(d.velocity[i]);
     }
   }
-  for (auto& info : p.primitives) info.velocity_mean /= static_cast<double>(info.samples);
-  for (std::size_t d = 0; d < demos.size(); ++d) {
-    for (const auto& s : segments[d]) {
-      PrimitiveInfo& info = p.primitives[index[s.primitive]];
-      for (std::size_t i = s.begin; i < s.end; ++i) {
-        const Eigen::VectorXd dv =
-            demos[d].velocity.row(static_cast<Eigen::Index>(i)).transpose() - info.velocity_mean;
-        info.velocity_variance += dv.cwiseProduct(dv);
-      }
+  for (std::size_t k = 0; k < p.primitives.size(); ++k) {
+    PrimitiveInfo& info = p.primitives[k];
+    const VelocityStats& v = pooled[k];
+    info.samples = v.count;
+    if (v.count == 0) {
+      info.velocity_mean = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(dof));
+      info.velocity_variance = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(dof), 1e-12);
+      continue;
     }
-  }
-  for (auto& info : p.primitives) {
-    info.velocity_variance /= static_cast<double>(info.samples);
-    info.velocity_variance = info.velocity_variance.cwiseMax(1e-12);
+    info.velocity_mean = v.mean;
+    info.velocity_variance = (v.m2 / static_cast<double>(v.count)).cwiseMax(1e-12);
   }
 
   const auto k = static_cast<Eigen::Index>(p.subgoals.size());
@@ -133,8 +194,8 @@ InstructionPolicy train_policy(const RobotModel& robot, std::span<const Demonstr
   p.transition_counts.assign(static_cast<std::size_t>(k), Eigen::MatrixXd::Zero(np, np));
   p.global_counts = Eigen::MatrixXd::Zero(np, np);
   std::size_t at = 0;
-  for (std::size_t d = 0; d < demos.size(); ++d) {
-    const auto& segs = segments[d];
+  for (const auto& d : demos) {
+    const auto& segs = d.segments;
     const std::size_t base = at;
     at += segs.size();
     if (segs.empty()) continue;
@@ -150,10 +211,23 @@ InstructionPolicy train_policy(const RobotModel& robot, std::span<const Demonstr
     }
   }
   if (report) {
-    report->segments = std::move(segments);
+    report->segments.clear();
+    for (const auto& d : demos) report->segments.push_back(d.segments);
     report->dpmirl = std::move(dp);
   }
   return p;
+}
+
+InstructionPolicy train_policy(const RobotModel& robot, std::span<const Demonstration> demos,
+                               const PolicyParams& params, TrainingReport* report) {
+  if (demos.empty()) throw std::invalid_argument("training needs at least one demonstration");
+  const SegmentationModel model = fit_segmentation(robot, demos, params.segmentation);
+  std::vector<SegmentedDemo> segmented;
+  segmented.reserve(demos.size());
+  for (std::size_t d = 0; d < demos.size(); ++d) {
+    segmented.push_back(segment_for_training(model, demos[d], d));
+  }
+  return train_policy_from_segments(robot, model, segmented, params, report);
 }
 
 }  // namespace coteach

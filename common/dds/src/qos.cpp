@@ -20,6 +20,13 @@ void set_lossless_limits(fdds::ResourceLimitsQosPolicy& limits) {
   limits.max_samples = 8 * 25000;
 }
 
+// One sample per instance (KEEP_LAST 1).
+void set_latest_limits(fdds::ResourceLimitsQosPolicy& limits, int max_instances) {
+  limits.max_instances = max_instances;
+  limits.max_samples_per_instance = 1;
+  limits.max_samples = max_instances;
+}
+
 // The default heartbeat period (3 s) means a lone sample is acknowledged (and a lost fragment
 // of a large one repaired) only seconds later; wait_for_acknowledgments() then times out.
 void set_fast_heartbeat(fdds::DataWriterQos& q) {
@@ -69,23 +76,25 @@ fdds::DataReaderQos lossless_reader() {
   return q;
 }
 
-fdds::DataWriterQos latest_writer() {
+fdds::DataWriterQos latest_writer(int max_instances) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.reliability().max_blocking_time = duration(Milliseconds(2000));
   q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1;
+  set_latest_limits(q.resource_limits(), max_instances);
   set_fast_heartbeat(q);
   return q;
 }
 
-fdds::DataReaderQos latest_reader() {
+fdds::DataReaderQos latest_reader(int max_instances) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1;
+  set_latest_limits(q.resource_limits(), max_instances);
   return q;
 }
 

@@ -82,8 +82,48 @@ struct TrainingReport {
   DpmirlResult dpmirl;
 };
 
-/// Trains segmentation, DPMIRL and the policy. All demos must share the robot's joints and the
-/// same object names in the same order (callers validate; throws std::invalid_argument otherwise).
+/// Joint velocity statistics of a run of samples: count, per-joint mean [rad/s] and sum of
+/// squared deviations from that mean [(rad/s)^2]. Runs combine exactly (Chan et al.'s pairwise
+/// update), so a trainer that only receives segments pools theta as if it saw every sample.
+struct VelocityStats {
+  std::size_t count = 0;
+  Eigen::VectorXd mean;  ///< [rad/s]
+  Eigen::VectorXd m2;    ///< [(rad/s)^2] sum of squared deviations from mean
+
+  /// Two-pass statistics of rows [begin, end) of velocity (T x n).
+  static VelocityStats of_rows(const Eigen::MatrixXd& velocity, std::size_t begin,
+                               std::size_t end);
+  /// Adds other's samples to this run.
+  void add(const VelocityStats& other);
+};
+
+/// One demonstration as the trainer needs it: its segments, each with the velocity statistics
+/// of its samples, and the task configuration. What the segmenter publishes per demo.
+struct SegmentedDemo {
+  std::string name;
+  std::vector<TaskObject> objects;
+  std::size_t samples = 0;        ///< samples in the demonstration
+  double duration = 0.0;          ///< [s] last minus first sample time
+  std::vector<Segment> segments;
+  std::vector<VelocityStats> velocity;  ///< one per segment
+};
+
+/// Segments demo with model (segment_demo) and adds each segment's velocity statistics.
+SegmentedDemo segment_for_training(const SegmentationModel& model, const Demonstration& demo,
+                                   std::size_t demo_index);
+
+/// DPMIRL and the policy from segmented demos (in dataset order) and the segmentation model that
+/// produced them; params.segmentation is replaced by model.params. All demos must have the
+/// robot's joint count and the same object names in the same order (throws
+/// std::invalid_argument otherwise). The result depends only on its inputs, bit for bit.
+InstructionPolicy train_policy_from_segments(const RobotModel& robot,
+                                             const SegmentationModel& model,
+                                             std::span<const SegmentedDemo> demos,
+                                             PolicyParams params,
+                                             TrainingReport* report = nullptr);
+
+/// Fits the segmentation on demos, segments each (segment_for_training) and trains from the
+/// segments: the same result as a segmenter and trainer connected over DDS. Validation as above.
 InstructionPolicy train_policy(const RobotModel& robot, std::span<const Demonstration> demos,
                                const PolicyParams& params, TrainingReport* report = nullptr);
 

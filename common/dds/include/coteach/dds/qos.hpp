@@ -23,10 +23,11 @@ eprosima::fastdds::dds::DataReaderQos live_state_reader(Milliseconds deadline);
 eprosima::fastdds::dds::DataWriterQos lossless_writer(Milliseconds max_blocking);
 eprosima::fastdds::dds::DataReaderQos lossless_reader();
 
-/// Latest value per instance for late joiners (task configuration, policy model, status):
-/// RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 on both sides.
-eprosima::fastdds::dds::DataWriterQos latest_writer();
-eprosima::fastdds::dds::DataReaderQos latest_reader();
+/// Latest value per instance for late joiners (task configuration, policy model, status, datasets,
+/// segments): RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 on both sides, room for `max_instances`
+/// instances (Fast DDS's default of 10 would refuse the 11th demo's segments).
+eprosima::fastdds::dds::DataWriterQos latest_writer(int max_instances = 64);
+eprosima::fastdds::dds::DataReaderQos latest_reader(int max_instances = 64);
 
 /// Event streams that should arrive but are useless late (instructions, commands, joystick):
 /// RELIABLE, VOLATILE, KEEP_LAST `depth`.

@@ -3,7 +3,10 @@
 namespace coteach::dds::topics {
 
 inline constexpr const char* kLiveState = "rt/coteach/state/live";          // RobotState
-inline constexpr const char* kDemoState = "rt/coteach/state/demo";          // DemoEvent
+inline constexpr const char* kDemoState = "rt/coteach/state/demo";          // DemoEvent (robots)
+inline constexpr const char* kDataset = "rt/coteach/dataset";               // DatasetAnnouncement
+inline constexpr const char* kDatasetDemo = "rt/coteach/dataset/demo";      // DemoEvent (ingest)
+inline constexpr const char* kDatasetRequest = "rt/coteach/dataset/request";  // DatasetRequest
 inline constexpr const char* kTaskConfig = "rt/coteach/task_config";        // TaskConfig
 inline constexpr const char* kPolicyModel = "rt/coteach/policy/model";      // PolicyModel
 inline constexpr const char* kPolicyCommand = "rt/coteach/policy/command";  // PolicyCommand

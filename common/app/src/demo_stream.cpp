@@ -1,6 +1,6 @@
-#include "demo_assembler.hpp"
+#include "coteach/app/demo_stream.hpp"
 
-namespace coteach::ingest {
+namespace coteach::app {
 
 std::string safe_file_stem(const std::string& id) {
   std::string out = id.empty() ? "demo" : id;
@@ -13,10 +13,11 @@ std::string safe_file_stem(const std::string& id) {
   return out;
 }
 
-AssembledDemo DemoAssembler::finish(const std::string& robot_id, Open& open, bool ended,
+AssembledDemo DemoAssembler::finish(const Key& key, Open& open, bool ended,
                                     std::uint64_t announced) {
   AssembledDemo out;
-  out.robot_id = robot_id;
+  out.dataset = key.first;
+  out.robot_id = key.second;
   out.demo_id = open.demo_id;
   out.problem = open.problem;
   if (!ended && out.problem.empty()) out.problem = "interrupted by the next BEGIN before its END";
@@ -58,11 +59,12 @@ AssembledDemo DemoAssembler::finish(const std::string& robot_id, Open& open, boo
 
 std::vector<AssembledDemo> DemoAssembler::feed(const msg::DemoEvent& e) {
   std::vector<AssembledDemo> out;
-  auto it = open_.find(e.robot_id());
+  const Key key{e.dataset(), e.robot_id()};
+  auto it = open_.find(key);
   switch (e.kind()) {
     case msg::DEMO_BEGIN:
       if (it != open_.end()) {
-        out.push_back(finish(e.robot_id(), it->second, false, 0));
+        out.push_back(finish(key, it->second, false, 0));
         open_.erase(it);
       }
       {
@@ -72,7 +74,7 @@ std::vector<AssembledDemo> DemoAssembler::feed(const msg::DemoEvent& e) {
           o.objects.push_back({obj.name(), Eigen::Vector3d(obj.position()[0], obj.position()[1],
                                                            obj.position()[2])});
         }
-        open_[e.robot_id()] = std::move(o);
+        open_[key] = std::move(o);
       }
       break;
     case msg::DEMO_SAMPLE:
@@ -85,11 +87,65 @@ std::vector<AssembledDemo> DemoAssembler::feed(const msg::DemoEvent& e) {
       break;
     case msg::DEMO_END:
       if (it == open_.end()) break;
-      out.push_back(finish(e.robot_id(), it->second, true, e.sample_count()));
+      out.push_back(finish(key, it->second, true, e.sample_count()));
       open_.erase(it);
       break;
   }
   return out;
 }
 
-}  // namespace coteach::ingest
+msg::RobotState state_message(const std::string& robot_id, const Demonstration& demo,
+                              std::size_t i, double time_offset, std::uint64_t sequence) {
+  const auto r = static_cast<Eigen::Index>(i);
+  msg::RobotState s;
+  s.robot_id(robot_id);
+  s.stamp(time_offset + demo.time[i]);
+  s.sequence_number(sequence);
+  std::vector<double> q(static_cast<std::size_t>(demo.position.cols()));
+  std::vector<double> v(q.size());
+  for (std::size_t j = 0; j < q.size(); ++j) {
+    q[j] = demo.position(r, static_cast<Eigen::Index>(j));
+    v[j] = demo.velocity(r, static_cast<Eigen::Index>(j));
+  }
+  s.position(std::move(q));
+  s.velocity(std::move(v));
+  s.pose().x(demo.pose(r, 0));
+  s.pose().y(demo.pose(r, 1));
+  s.pose().z(demo.pose(r, 2));
+  s.pose().pitch(demo.pose(r, 3));
+  return s;
+}
+
+std::vector<msg::DemoEvent> demo_events(const std::string& dataset, const std::string& robot_id,
+                                        const std::string& demo_id, const Demonstration& demo) {
+  std::vector<msg::DemoEvent> out;
+  out.reserve(demo.size() + 2);
+  msg::DemoEvent e;
+  e.robot_id(robot_id);
+  e.dataset(dataset);
+  e.demo_id(demo_id);
+  e.kind(msg::DEMO_BEGIN);
+  e.sample_count(0);
+  std::vector<msg::TaskObject> objects;
+  for (const TaskObject& o : demo.objects) {
+    msg::TaskObject m;
+    m.name(o.name);
+    m.position({o.position[0], o.position[1], o.position[2]});
+    objects.push_back(std::move(m));
+  }
+  e.objects(std::move(objects));
+  out.push_back(e);
+  e.objects({});
+  e.kind(msg::DEMO_SAMPLE);
+  for (std::size_t i = 0; i < demo.size(); ++i) {
+    e.state(state_message(robot_id, demo, i, 0.0, i));
+    out.push_back(e);
+  }
+  e.kind(msg::DEMO_END);
+  e.sample_count(demo.size());
+  e.state(msg::RobotState{});
+  out.push_back(std::move(e));
+  return out;
+}
+
+}  // namespace coteach::app

@@ -29,3 +29,6 @@ foreach(t IN ITEMS test_study_stats test_study_metrics test_study_run test_study
     target_link_libraries(${t} PRIVATE coteach_study)
   endif()
 endforeach()
+
+# Operator display tier: view unit tests, simulator joystick bench, browser tests.
+add_subdirectory(browser)

@@ -1,4 +1,5 @@
-# coteach-display: logs instructions and service status, exposes a JSON snapshot.
+# coteach-display: the operator page (bars / circles / none) over HTTP, plus logs and a JSON
+# snapshot of instructions, joystick input and service status. docs/display.md.
 name: display
 log_level: info
 network:
@@ -8,3 +9,18 @@ snapshot_file: /run/coteach/display.json  # rewritten atomically; empty = none
 snapshot_period_ms: 200        # [ms]
 # record_file: /var/log/coteach/instructions.jsonl  # JSON lines, one per instruction
 status_period_ms: 1000
+# Operator page: http://127.0.0.1:8470/ (?mode=bars|circles|none). Loopback only by default;
+# a site configuration sets http_bind to the display machine's address (docs/display.md).
+http_enabled: true
+http_bind: 127.0.0.1
+http_port: 8470                # 0 = any free port (logged)
+http_threads: 16               # worker threads; at most half of them hold event streams
+mode: bars                     # default guidance: bars | circles | none
+robot: ../robots/excavator.yaml  # joint names, operator words, control patterns
+pattern: iso                   # control pattern of the operator's joysticks (iso | sae)
+robot_id: ""                   # robot to show; empty = the first one seen
+match_band: 0.25               # bars: |operator - desired| <= 0.25 x |desired| (min 0.05)
+deadzone: 0.05                 # |deflection| <= this = stick at rest
+stale_periods: 3               # stale banner after 3 update periods without a sample
+update_rate_hz: 25.0           # [Hz] frames pushed to the page
+accept_browser_joystick: false # publish the page's gamepad / keyboard input on rt/coteach/joystick

@@ -12,8 +12,10 @@ cycles: 5                      # truck-loading cycles per demonstration
 speed: 1.0                     # replay speed factor; 1 = the robot's sample rate (25 Hz)
 loop: true                     # start over after the last demonstration
 publish_demos: false           # also publish each replayed demo on rt/coteach/state/demo
-operator: replay               # replay the demonstrations, or follow the instructions
-pattern: iso                   # follow: control pattern the instructed sticks are read in
+operator: replay               # replay the demonstrations, follow the instructions, or joystick
+pattern: iso                   # control pattern of the operator's sticks (read and published)
+publish_joystick: true         # replay / follow: the operator's sticks on rt/coteach/joystick
+joystick_timeout_ms: 500       # [ms] joystick: a sample older than this no longer moves joints
 follow_duration: 60.0          # [s] follow: episode length, then a new episode
 start_delay_ms: 500            # [ms] after each task configuration, before its samples
 wait_for_readers: 1            # wait for this many live-state readers before the first sample

@@ -34,6 +34,7 @@ class DisplayModel {
   nlohmann::ordered_json to_json() const;
 
   const std::map<std::string, RobotView>& robots() const { return robots_; }
+  const std::map<std::string, msg::ServiceStatus>& services() const { return services_; }
 
  private:
   std::map<std::string, RobotView> robots_;

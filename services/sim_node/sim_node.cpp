@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
@@ -39,10 +40,14 @@ SimNodeConfig load_sim_node_config(const app::LaunchOptions& options) {
   m.optional("loop", c.loop);
   m.optional("publish_demos", c.publish_demos);
   m.optional("operator", c.operator_mode);
-  if (c.operator_mode != "replay" && c.operator_mode != "follow") {
-    m.fail("operator", "must be 'replay' or 'follow'");
+  if (c.operator_mode != "replay" && c.operator_mode != "follow" &&
+      c.operator_mode != "joystick") {
+    m.fail("operator", "must be 'replay', 'follow' or 'joystick'");
   }
   m.optional("pattern", c.pattern);
+  m.optional("publish_joystick", c.publish_joystick);
+  m.optional("joystick_timeout_ms", c.joystick_timeout_ms);
+  if (c.joystick_timeout_ms < 1) m.fail("joystick_timeout_ms", "must be >= 1");
   m.optional("follow_duration", c.follow_duration);
   if (!(c.follow_duration > 0.0)) m.fail("follow_duration", "must be > 0");
   m.optional("start_delay_ms", c.start_delay_ms);
@@ -113,14 +118,26 @@ SimNode::SimNode(SimNodeConfig config) : config_(std::move(config)) {
     demo_out_ = std::make_unique<dds::Writer<msg::DemoEventPubSubType>>(
         *participant_, dds::topics::kDemoState, dds::qos::lossless_writer(5000ms));
   }
+  const bool have_pattern = robot_.find_pattern(config_.pattern) != nullptr;
+  if (!have_pattern && (config_.operator_mode != "replay" || config_.publish_joystick)) {
+    // replay without publish_joystick is the only mode that reads no sticks
+    throw std::invalid_argument("pattern: robot '" + robot_.name + "' has no control pattern '" +
+                                config_.pattern + "'");
+  }
   if (config_.operator_mode == "follow") {
-    if (robot_.find_pattern(config_.pattern) == nullptr) {
-      throw std::invalid_argument("pattern: robot '" + robot_.name + "' has no control pattern '" +
-                                  config_.pattern + "'");
-    }
     instruction_in_ = std::make_unique<dds::Reader<msg::InstructionPubSubType>>(
         *participant_, dds::topics::kInstruction, dds::qos::event_reader(64), 64);
     instruction_in_->set_notify([] {});  // polled once per sample period
+  }
+  if (config_.operator_mode == "joystick") {
+    joystick_in_ = std::make_unique<dds::Reader<msg::JoystickInputPubSubType>>(
+        *participant_, dds::topics::kJoystick, dds::qos::event_reader(16), 64);
+    joystick_in_->set_notify([] {});  // polled once per sample period
+  } else if (config_.publish_joystick) {
+    // In joystick mode the input already is on the topic: publishing it again would feed the
+    // simulator its own samples.
+    joystick_out_ = std::make_unique<dds::Writer<msg::JoystickInputPubSubType>>(
+        *participant_, dds::topics::kJoystick, dds::qos::event_writer(16));
   }
   status_ = std::make_unique<app::StatusReporter>(*participant_, config_.common.name);
 }
@@ -139,11 +156,62 @@ Eigen::VectorXd stick_velocities(const RobotModel& robot, const ControlPattern& 
   return v;
 }
 
+Eigen::VectorXd deflection_velocities(const RobotModel& robot, const ControlPattern& pattern,
+                                      const std::vector<msg::StickCommand>& axes) {
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot.dof()));
+  for (const StickAxis& a : pattern.axes) {
+    for (const msg::StickCommand& c : axes) {
+      if (c.stick() != a.stick || c.axis() != a.axis || a.joint >= robot.dof() ||
+          !std::isfinite(c.deflection())) {
+        continue;
+      }
+      v[static_cast<Eigen::Index>(a.joint)] +=
+          a.sign * std::clamp(c.deflection(), -1.0, 1.0) * robot.joints[a.joint].max_velocity;
+    }
+  }
+  return v;
+}
+
+std::vector<double> velocity_deflections(const RobotModel& robot, const ControlPattern& pattern,
+                                         const Eigen::VectorXd& velocity) {
+  std::vector<double> d;
+  d.reserve(pattern.axes.size());
+  for (const StickAxis& a : pattern.axes) {
+    d.push_back(a.joint < robot.dof() && a.joint < static_cast<std::size_t>(velocity.size())
+                    ? std::clamp(a.sign * velocity[static_cast<Eigen::Index>(a.joint)] /
+                                     robot.joints[a.joint].max_velocity,
+                                 -1.0, 1.0)
+                    : 0.0);
+  }
+  return d;
+}
+
+msg::JoystickInput make_joystick(const std::string& robot_id, double stamp,
+                                 const ControlPattern& pattern,
+                                 const std::vector<double>& deflections) {
+  msg::JoystickInput j;
+  j.robot_id(robot_id);
+  j.stamp(stamp);
+  j.pattern(pattern.name);
+  std::vector<msg::StickCommand> axes;
+  for (std::size_t a = 0; a < pattern.axes.size(); ++a) {
+    msg::StickCommand c;
+    c.stick(pattern.axes[a].stick);
+    c.axis(pattern.axes[a].axis);
+    c.deflection(a < deflections.size() ? deflections[a] : 0.0);
+    axes.push_back(std::move(c));
+  }
+  j.axes(std::move(axes));
+  return j;
+}
+
 SimNode::~SimNode() {
   state_out_.reset();
   task_out_.reset();
   demo_out_.reset();
   instruction_in_.reset();
+  joystick_in_.reset();
+  joystick_out_.reset();
   status_.reset();
   participant_.reset();
 }
@@ -217,8 +285,8 @@ void SimNode::wait_for_readers() {
 void SimNode::run() {
   status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
   wait_for_readers();
-  if (config_.operator_mode == "follow") {
-    follow();
+  if (config_.operator_mode == "follow" || config_.operator_mode == "joystick") {
+    drive();
   } else {
     replay();
   }
@@ -229,7 +297,54 @@ void SimNode::run() {
   if (demo_out_) demo_out_->wait_for_acknowledgments(1000ms);
 }
 
-void SimNode::follow() {
+void SimNode::publish_joystick(const ControlPattern& pattern, double stamp,
+                               const std::vector<double>& deflections) {
+  if (!joystick_out_) return;
+  if (joystick_out_->write(make_joystick(config_.robot_id, stamp, pattern, deflections)) ==
+      ReturnCode_t::RETCODE_OK) {
+    ++counters_["joystick_sent"];
+  }
+}
+
+std::vector<double> SimNode::operator_deflections(const ControlPattern& pattern) {
+  if (instruction_in_) {
+    // The operator reacts to the newest instruction for this robot (one period of delay) and
+    // moves the sticks as instructed; anything but an instruction releases them.
+    while (auto ins = instruction_in_->try_take()) {
+      if (ins->robot_id() != config_.robot_id) continue;
+      deflections_.assign(pattern.axes.size(), 0.0);
+      if (ins->status() != msg::INSTRUCTION_OK) continue;
+      for (std::size_t a = 0; a < pattern.axes.size(); ++a) {
+        for (const msg::StickCommand& c : ins->sticks()) {
+          if (c.stick() == pattern.axes[a].stick && c.axis() == pattern.axes[a].axis) {
+            deflections_[a] = std::clamp(c.deflection(), -1.0, 1.0);
+          }
+        }
+      }
+    }
+  }
+  if (joystick_in_) {
+    while (auto j = joystick_in_->try_take()) {
+      if (j->robot_id() != config_.robot_id) continue;
+      // Read in the sample's own pattern when the robot has it, then expressed in ours.
+      const ControlPattern* in = robot_.find_pattern(j->pattern());
+      const Eigen::VectorXd v = deflection_velocities(robot_, in ? *in : pattern, j->axes());
+      deflections_ = velocity_deflections(robot_, pattern, v);
+      joystick_rx_ = dds::Clock::now();
+      ++counters_["joystick_received"];
+    }
+    // A released or vanished joystick (browser closed, cable pulled) stops the machine.
+    if (joystick_rx_ && dds::Clock::now() - *joystick_rx_ >
+                            std::chrono::milliseconds(config_.joystick_timeout_ms)) {
+      deflections_.assign(pattern.axes.size(), 0.0);
+      joystick_rx_.reset();
+    }
+  }
+  deflections_.resize(pattern.axes.size(), 0.0);
+  return deflections_;
+}
+
+void SimNode::drive() {
   const ControlPattern& pattern = *robot_.find_pattern(config_.pattern);
   const Demonstration& start = demos_.front();  // task configuration and start posture
   const double dt = 1.0 / robot_.sample_rate;
@@ -243,7 +358,6 @@ void SimNode::follow() {
     publish_task(start);
     if (wait_for_stop(std::chrono::milliseconds(config_.start_delay_ms))) return;
     Eigen::VectorXd q = start.position.row(0).transpose();
-    Eigen::VectorXd v = Eigen::VectorXd::Zero(n);
     Demonstration one;  // a single-sample buffer for make_state
     one.position.resize(1, n);
     one.velocity.resize(1, n);
@@ -252,12 +366,16 @@ void SimNode::follow() {
     auto next = dds::Clock::now();
     const auto steps = static_cast<std::size_t>(config_.follow_duration * robot_.sample_rate);
     for (std::size_t i = 0; i < steps && !stop_requested(); ++i) {
-      // The operator reacts to the newest instruction for this robot (one period of delay).
-      while (auto ins = instruction_in_->try_take()) {
-        if (ins->robot_id() != config_.robot_id) continue;
-        v = ins->status() == msg::INSTRUCTION_OK ? stick_velocities(robot_, pattern, *ins)
-                                                 : Eigen::VectorXd::Zero(n);
+      const std::vector<double> sticks = operator_deflections(pattern);
+      std::vector<msg::StickCommand> axes;
+      for (std::size_t a = 0; a < pattern.axes.size(); ++a) {
+        msg::StickCommand c;
+        c.stick(pattern.axes[a].stick);
+        c.axis(pattern.axes[a].axis);
+        c.deflection(sticks[a]);
+        axes.push_back(std::move(c));
       }
+      Eigen::VectorXd v = deflection_velocities(robot_, pattern, axes);
       for (Eigen::Index j = 0; j < n; ++j) {
         const JointSpec& spec = robot_.joints[static_cast<std::size_t>(j)];
         const double target = q[j] + v[j] * dt;
@@ -269,16 +387,10 @@ void SimNode::follow() {
       one.velocity.row(0) = v.transpose();
       one.pose.row(0) = robot_.forward_kinematics(q).transpose();
       msg::RobotState state = make_state(config_.robot_id, one, 0, time_offset, sequence_++);
-      std::vector<double> sticks;
-      for (const StickAxis& a : pattern.axes) {
-        sticks.push_back(a.joint < robot_.dof()
-                             ? a.sign * v[static_cast<Eigen::Index>(a.joint)] /
-                                   robot_.joints[a.joint].max_velocity
-                             : 0.0);
-      }
-      state.joystick(std::move(sticks));
+      state.joystick(sticks);  // what the operator does with the sticks (limits stop joints)
       state_out_->write(state);
       ++counters_["states_sent"];
+      publish_joystick(pattern, state.stamp(), sticks);
       if (dds::Clock::now() >= next_status) {
         status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
         next_status = dds::Clock::now() + status_period;
@@ -293,6 +405,7 @@ void SimNode::follow() {
 }
 
 void SimNode::replay() {
+  const ControlPattern* pattern = robot_.find_pattern(config_.pattern);  // may be absent here
   const auto period = std::chrono::duration_cast<dds::Clock::duration>(
       std::chrono::duration<double>(1.0 / (robot_.sample_rate * config_.speed)));
   const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
@@ -315,10 +428,15 @@ void SimNode::replay() {
       // Absolute schedule: a late tick does not shift the ones after it.
       auto next = dds::Clock::now();
       for (std::size_t i = 0; i < demo.size() && !stop_requested(); ++i) {
-        const msg::RobotState state =
-            make_state(config_.robot_id, demo, i, time_offset, sequence_++);
+        msg::RobotState state = make_state(config_.robot_id, demo, i, time_offset, sequence_++);
+        if (pattern != nullptr) {
+          // The sticks an operator holds to produce the recorded joint velocities.
+          state.joystick(velocity_deflections(
+              robot_, *pattern, demo.velocity.row(static_cast<Eigen::Index>(i)).transpose()));
+        }
         state_out_->write(state);
         ++counters_["states_sent"];
+        if (pattern != nullptr) publish_joystick(*pattern, state.stamp(), state.joystick());
         if (demo_out_) {
           publish_demo_event(msg::DEMO_SAMPLE, demo_id, demo, 0, &state);
           ++recorded;

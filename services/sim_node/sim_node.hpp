@@ -1,15 +1,20 @@
 #pragma once
 // Simulated live robot: publishes the task configuration (durable) and the robot state at the
 // robot's sample rate. Its operator either replays demonstrations (simulated in-process or read
-// from a dataset manifest) or follows the instructions it receives: the instructed stick
-// deflections drive the joints (velocity = sign x deflection x max velocity, as on the machine).
+// from a dataset manifest), follows the instructions it receives (the instructed stick
+// deflections drive the joints: velocity = sign x deflection x max velocity, as on the machine),
+// or is a person at a joystick: the newest JoystickInput for its robot_id drives the joints.
+// In replay and follow mode it also publishes, for every state sample, the stick deflections of
+// its operator on rt/coteach/joystick (replay: derived from the demo's joint velocities through
+// the control pattern, deflection = velocity / (sign x max velocity), clamped to [-1, 1]).
 //
-// Threading: listener threads only copy instructions into the reader's queue; run() does the
-// rest.
+// Threading: listener threads only copy instructions / joystick samples into the readers'
+// queues; run() does the rest.
 #include <cstdint>
 #include <map>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,8 +41,13 @@ struct SimNodeConfig {
   bool loop = false;                  ///< start over after the last demo
   /// Also publish each replayed demo as a recording on rt/coteach/state/demo (lossless).
   bool publish_demos = false;
-  std::string operator_mode = "replay";  ///< "replay" or "follow" (the instructions)
-  std::string pattern = "iso";        ///< follow: control pattern the sticks are read in
+  /// "replay" (the demos), "follow" (the instructions) or "joystick" (rt/coteach/joystick)
+  std::string operator_mode = "replay";
+  std::string pattern = "iso";        ///< control pattern the sticks are read / written in
+  /// replay / follow: publish the operator's stick deflections on rt/coteach/joystick
+  bool publish_joystick = true;
+  /// [ms] joystick: a sample older than this no longer moves the joints (stick released)
+  int joystick_timeout_ms = 500;
   double follow_duration = 60.0;      ///< [s] follow: episode length, then a new episode
   int start_delay_ms = 0;             ///< [ms] after the task configuration, before samples
   /// Before the first sample, wait until this many readers of the live state (and one of the
@@ -60,6 +70,21 @@ msg::RobotState make_state(const std::string& robot_id, const Demonstration& dem
 Eigen::VectorXd stick_velocities(const RobotModel& robot, const ControlPattern& pattern,
                                  const msg::Instruction& instruction);
 
+/// Joint velocities [rad/s] of stick deflections (stick, axis, deflection) read in `pattern`:
+/// velocity = sign x clamp(deflection, -1, 1) x max velocity; unknown axes are ignored.
+Eigen::VectorXd deflection_velocities(const RobotModel& robot, const ControlPattern& pattern,
+                                      const std::vector<msg::StickCommand>& axes);
+
+/// Per axis of `pattern`: the deflection that produces joint velocity v [rad/s],
+/// clamp(sign x v / max velocity, -1, 1) (the inverse of deflection_velocities).
+std::vector<double> velocity_deflections(const RobotModel& robot, const ControlPattern& pattern,
+                                         const Eigen::VectorXd& velocity);
+
+/// A JoystickInput sample: one StickCommand per axis of `pattern` with the given deflections.
+msg::JoystickInput make_joystick(const std::string& robot_id, double stamp,
+                                 const ControlPattern& pattern,
+                                 const std::vector<double>& deflections);
+
 class SimNode : public app::Application {
  public:
   explicit SimNode(SimNodeConfig config);
@@ -69,7 +94,13 @@ class SimNode : public app::Application {
  private:
   void publish_task(const Demonstration& demo);
   void replay();
-  void follow();
+  /// follow / joystick: integrates the operator's joint velocities from the start posture.
+  void drive();
+  /// The operator's stick deflections (per pattern axis) for the next sample; follow: the
+  /// newest instruction, joystick: the newest live joystick sample.
+  std::vector<double> operator_deflections(const ControlPattern& pattern);
+  void publish_joystick(const ControlPattern& pattern, double stamp,
+                        const std::vector<double>& deflections);
   void wait_for_readers();
   void publish_demo_event(msg::DemoEventKind kind, const std::string& demo_id,
                           const Demonstration& demo, std::uint64_t count,
@@ -87,6 +118,10 @@ class SimNode : public app::Application {
   std::unique_ptr<dds::Writer<msg::TaskConfigPubSubType>> task_out_;
   std::unique_ptr<dds::Writer<msg::DemoEventPubSubType>> demo_out_;  // only with publish_demos
   std::unique_ptr<dds::Reader<msg::InstructionPubSubType>> instruction_in_;  // follow mode
+  std::unique_ptr<dds::Reader<msg::JoystickInputPubSubType>> joystick_in_;   // joystick mode
+  std::unique_ptr<dds::Writer<msg::JoystickInputPubSubType>> joystick_out_;  // replay / follow
+  std::vector<double> deflections_;   ///< follow / joystick: the operator's current ones
+  std::optional<dds::Clock::time_point> joystick_rx_;  ///< joystick: when the newest arrived
   std::unique_ptr<app::StatusReporter> status_;
 };
 

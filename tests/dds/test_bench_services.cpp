@@ -357,7 +357,7 @@ TEST_F(BenchTest, DisplayShowsInstructionsAndServices) {
   const std::string robot_line = "robot: " + kRobotFile.string() + "\n";
   auto& display = launch(kDisplayExe,
                          write_config("display", "snapshot_file: snapshot.json\n"
-                                                 "snapshot_period_ms: 100\n"
+                                                 "snapshot_period_ms: 100\nhttp_port: 0\n"
                                                  "record_file: instructions.jsonl\n"),
                          "display");
   auto& server = launch(kPolicyServerExe, write_config("ps", robot_line + "model_store: store\n"),

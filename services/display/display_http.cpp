@@ -1,0 +1,209 @@
+#include "display_http.hpp"
+
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
+#include <stdexcept>
+
+#include "web_assets.hpp"
+
+namespace coteach::display {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+void FrameHub::publish(std::string frame, nlohmann::ordered_json health) {
+  {
+    std::lock_guard lock(mutex_);
+    ++sequence_;
+    frame_ = std::move(frame);
+    health_ = std::move(health);
+    published_ = Clock::now();
+  }
+  cv_.notify_all();
+}
+
+std::optional<FrameHub::Item> FrameHub::wait_newer(std::uint64_t after,
+                                                   std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  cv_.wait_for(lock, timeout, [&] { return closed_ || sequence_ > after; });
+  if (closed_ || sequence_ <= after) return std::nullopt;
+  return Item{sequence_, frame_};
+}
+
+nlohmann::ordered_json FrameHub::health() const {
+  std::lock_guard lock(mutex_);
+  nlohmann::ordered_json h = health_;
+  h["frame_age"] = sequence_ == 0
+                       ? nlohmann::ordered_json(nullptr)
+                       : nlohmann::ordered_json(
+                             std::chrono::duration<double>(Clock::now() - published_).count());
+  return h;
+}
+
+void FrameHub::close() {
+  {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+  }
+  cv_.notify_all();
+}
+
+bool FrameHub::closed() const {
+  std::lock_guard lock(mutex_);
+  return closed_;
+}
+
+struct DisplayHttpServer::Impl {
+  httplib::Server server;
+  std::string layout;
+  FrameHub* hub = nullptr;
+  JoystickHandler joystick;
+  int max_streams = 8;
+};
+
+namespace {
+
+void no_store(httplib::Response& res) { res.set_header("Cache-Control", "no-store"); }
+
+void json_error(httplib::Response& res, int status, const std::string& message) {
+  res.status = status;
+  no_store(res);
+  res.set_content(nlohmann::json{{"error", message}}.dump(), "application/json");
+}
+
+}  // namespace
+
+DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layout, FrameHub& hub,
+                                     JoystickHandler joystick)
+    : impl_(std::make_unique<Impl>()) {
+  if (config.threads < 4) throw std::invalid_argument("http_threads must be >= 4");
+  Impl& d = *impl_;
+  d.layout = std::move(layout);
+  d.hub = &hub;
+  d.joystick = std::move(joystick);
+  d.max_streams = config.threads / 2;
+  httplib::Server& s = d.server;
+  const auto threads = static_cast<std::size_t>(config.threads);
+  s.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // Short timeouts: an idle keep-alive connection or a stalled client holds a worker (and the
+  // shutdown) at most this long; the stop requirement is 2 s.
+  s.set_keep_alive_timeout(1);
+  s.set_read_timeout(1, 0);
+  s.set_write_timeout(1, 0);
+  s.set_payload_max_length(64 * 1024);
+  s.set_tcp_nodelay(true);
+
+  for (const WebAsset& a : web_assets()) {
+    const std::string path(a.path);
+    auto handler = [a](const httplib::Request&, httplib::Response& res) {
+      no_store(res);  // a tablet must pick up a new version after an update, not a cached one
+      res.set_content(std::string(a.data), std::string(a.content_type));
+    };
+    s.Get(path, handler);
+    if (path == "/index.html") s.Get("/", handler);
+  }
+  s.Get("/favicon.ico", [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
+  s.Get("/api/layout", [this](const httplib::Request&, httplib::Response& res) {
+    ++requests_;
+    no_store(res);
+    res.set_content(impl_->layout, "application/json");
+  });
+  s.Get("/healthz", [this](const httplib::Request&, httplib::Response& res) {
+    ++requests_;
+    nlohmann::ordered_json h = impl_->hub->health();
+    h["event_streams"] = streams_.load();
+    no_store(res);
+    res.set_content(h.dump(2) + "\n", "application/json");
+  });
+  s.Get("/events", [this](const httplib::Request&, httplib::Response& res) {
+    ++requests_;
+    if (impl_->hub->closed()) return json_error(res, 503, "shutting down");
+    if (streams_.fetch_add(1) >= impl_->max_streams) {
+      --streams_;
+      return json_error(res, 503, "too many event streams");
+    }
+    no_store(res);
+    res.set_header("X-Accel-Buffering", "no");
+    struct State {
+      std::uint64_t last = 0;
+      bool started = false;
+      Clock::time_point last_write = Clock::now();
+    };
+    auto state = std::make_shared<State>();
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, state](std::size_t, httplib::DataSink& sink) {
+          if (!state->started) {
+            state->started = true;
+            const std::string hello = "retry: 500\n\n";  // [ms] browser reconnect delay
+            if (!sink.write(hello.data(), hello.size())) return false;
+          }
+          const auto item = impl_->hub->wait_newer(state->last, 200ms);
+          if (impl_->hub->closed()) {
+            sink.done();  // a clean end: the browser reconnects after `retry`
+            return true;
+          }
+          std::string out;
+          if (item) {
+            state->last = item->sequence;
+            out = "id: " + std::to_string(item->sequence) + "\ndata: " + item->frame + "\n\n";
+          } else if (Clock::now() - state->last_write > 1s) {
+            out = ": idle\n\n";  // finds closed connections while no frames come
+          } else {
+            return true;
+          }
+          state->last_write = Clock::now();
+          return sink.write(out.data(), out.size());
+        },
+        [this](bool) { --streams_; });
+  });
+  s.Post("/api/joystick", [this](const httplib::Request& req, httplib::Response& res) {
+    ++requests_;
+    if (!impl_->joystick) {
+      return json_error(res, 403, "browser joystick input is off (accept_browser_joystick)");
+    }
+    // JSON only: a cross-site page cannot send it without a CORS preflight, which is refused.
+    if (req.get_header_value("Content-Type").rfind("application/json", 0) != 0) {
+      return json_error(res, 415, "Content-Type must be application/json");
+    }
+    const std::string error = impl_->joystick(req.body);
+    if (!error.empty()) return json_error(res, 400, error);
+    res.status = 204;
+  });
+
+  if (config.port == 0) {
+    port_ = s.bind_to_any_port(config.bind);
+    if (port_ < 0) throw std::runtime_error("http: cannot listen on " + config.bind + ":0");
+  } else {
+    if (!s.bind_to_port(config.bind, config.port)) {
+      throw std::runtime_error("http: cannot listen on " + config.bind + ":" +
+                               std::to_string(config.port) +
+                               " (address in use or not on this machine?)");
+    }
+    port_ = config.port;
+  }
+}
+
+DisplayHttpServer::~DisplayHttpServer() { stop(); }
+
+void DisplayHttpServer::start() {
+  if (thread_.joinable()) return;
+  thread_ = std::thread([this] { impl_->server.listen_after_bind(); });
+  // stop() is a no-op until the server runs: wait for it (bounded), so a stop never gets lost.
+  const auto until = Clock::now() + 2s;
+  while (!impl_->server.is_running() && Clock::now() < until) std::this_thread::sleep_for(1ms);
+  if (!impl_->server.is_running()) spdlog::warn("http: server not running after 2 s");
+}
+
+void DisplayHttpServer::stop() {
+  if (!thread_.joinable()) return;
+  // is_running() turns true a moment after listen_after_bind() starts; start() waited for it,
+  // this bounded wait only covers a start() that timed out.
+  const auto until = Clock::now() + 2s;
+  while (!impl_->server.is_running() && Clock::now() < until) std::this_thread::sleep_for(1ms);
+  impl_->server.stop();
+  thread_.join();
+}
+
+}  // namespace coteach::display

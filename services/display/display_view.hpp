@@ -1,0 +1,139 @@
+#pragma once
+// What the operator display shows, as pure data: the layout of the page (one bar per stick axis
+// of the control pattern, grouped by physical stick, labelled with the operator's words) and, per
+// update, one Frame computed from the latest instruction and joystick sample. No DDS, no HTTP,
+// no clock: the caller passes the sample ages, so everything here is unit-tested without a
+// browser (tests/browser/test_display_view.cpp).
+//
+// Units: deflections in [-1, 1] (stick axis, + = right for "x", + = push forward for "y"); a
+// joint's "fraction" is its velocity / max_velocity in [-1, 1]; ages in [s].
+#include <nlohmann/json.hpp>
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coteach/core/robot.hpp"
+#include "coteach/msg/Instruction.h"
+
+namespace coteach::display {
+
+/// One bar: a stick axis of the display's control pattern, or (stick empty) a joint that no
+/// axis of the pattern drives.
+struct AxisLayout {
+  std::string stick;           ///< "left", "right"; empty = joint not on a stick
+  std::string axis;            ///< "x" (+ = right) or "y" (+ = push); empty with stick
+  std::size_t joint = 0;       ///< index into Layout::joints
+  double sign = 1.0;           ///< joint velocity = sign * deflection * max_velocity
+  std::string positive_words;  ///< what the machine does for deflection +1, e.g. "swing right"
+  std::string negative_words;  ///< ... for deflection -1
+};
+
+struct StickLayout {
+  std::string name;                ///< "left"
+  std::vector<std::size_t> axes;   ///< indices into Layout::axes, in pattern order
+};
+
+struct JointLayout {
+  std::string name;
+  std::string positive_action;  ///< robot description words, e.g. "boom up"
+  std::string negative_action;
+  double max_velocity = 1.0;    ///< [rad/s]
+};
+
+struct Layout {
+  std::string robot_name;
+  std::string pattern;             ///< control pattern the bars follow ("iso", "sae")
+  std::vector<JointLayout> joints;
+  std::vector<AxisLayout> axes;    ///< pattern axes first, then joints on no stick
+  std::vector<StickLayout> sticks; ///< in order of first appearance in the pattern
+  /// Every pattern of the robot, to read a JoystickInput given in another pattern.
+  std::vector<ControlPattern> patterns;
+};
+
+/// Throws std::invalid_argument when the robot has no control pattern `pattern`.
+Layout make_layout(const RobotModel& robot, const std::string& pattern);
+
+struct ViewOptions {
+  /// Matched when |operator - desired| <= max(match_band * |desired|, kMinTolerance) with the
+  /// same direction (relative magnitude tolerance).
+  double match_band = 0.25;
+  /// Deflections with |d| <= deadzone count as "stick at rest" (for holds and directions); the
+  /// simulated study's dead zone (docs/study.md) by default.
+  double deadzone = 0.05;
+  double stale_after = 0.12;  ///< [s] a topic is stale when its last sample is older
+  static constexpr double kMinTolerance = 0.05;
+};
+
+/// The inputs of one frame. Null pointer = never received; ages in [s] since reception.
+struct FrameInput {
+  std::string robot_id;                       ///< robot shown (empty = none selected yet)
+  const msg::Instruction* instruction = nullptr;
+  double instruction_age = 0.0;
+  const msg::JoystickInput* joystick = nullptr;
+  double joystick_age = 0.0;
+};
+
+struct AxisView {
+  std::optional<double> desired;    ///< deflection the operator should apply; none = no advice
+  std::optional<double> actual;     ///< operator's deflection; none = unknown
+  bool matched = false;             ///< both known and actual within the band of desired
+  bool direction_matched = false;   ///< both known and the same direction (or both at rest)
+  std::string desired_text;         ///< "boom up 60 %", "hold boom", "" without advice
+  std::string actual_text;          ///< "boom up 55 %", "boom at rest", "" when unknown
+};
+
+enum class StickState { kNone, kUnknown, kMatch, kMismatch };
+const char* to_string(StickState s);
+
+struct StickView {
+  std::string name;
+  /// none: no advice; unknown: no operator input; match: every advised axis of the stick moved
+  /// in the advised direction (or held), as the circles interface and the simulated study
+  /// define it: circles carry no magnitude, so magnitude is not asked for.
+  StickState state = StickState::kNone;
+};
+
+struct Frame {
+  std::string robot_id;
+  bool have_instruction = false;
+  std::string status;                    ///< instruction status ("ok", "no-policy", ...)
+  std::string status_text;               ///< operator words for a status other than ok
+  std::uint64_t policy_version = 0;
+  std::int32_t subgoal = -1;
+  std::string instructed;                ///< primitive digits
+  double confidence = 0.0;
+  std::optional<double> instruction_age; ///< [s]; none = never received
+  std::optional<double> joystick_age;    ///< [s]
+  bool instruction_stale = true;         ///< never received or older than stale_after
+  bool joystick_stale = true;
+  bool guidance = false;                 ///< fresh instruction with status ok: advice shown
+  std::vector<AxisView> axes;            ///< parallel to Layout::axes
+  std::vector<StickView> sticks;         ///< parallel to Layout::sticks
+  bool stale() const { return instruction_stale || joystick_stale; }
+};
+
+/// Operator's joint fractions (velocity / max velocity) from a joystick sample, read in the
+/// sample's own pattern when the robot has it, else in the layout's pattern.
+std::vector<double> joystick_joint_fractions(const Layout& layout,
+                                             const msg::JoystickInput& joystick);
+
+/// Whether an operator deflection matches a desired one in direction and magnitude (bars; see
+/// ViewOptions).
+bool deflection_matches(double desired, double actual, const ViewOptions& options);
+/// Direction only (circles): both at rest, or both beyond the dead zone on the same side.
+bool direction_matches(double desired, double actual, const ViewOptions& options);
+
+/// A browser's joystick sample (POST /api/joystick body): {"axes": [{"stick": "left",
+/// "axis": "x", "deflection": 0.5}, ...]}, axes of the layout's pattern, deflections finite in
+/// [-1, 1]. Returns the sample in the layout's pattern (robot_id and stamp left for the caller);
+/// throws std::invalid_argument with the reason.
+msg::JoystickInput parse_browser_joystick(const Layout& layout, const std::string& body);
+
+Frame compute_frame(const Layout& layout, const FrameInput& input, const ViewOptions& options);
+
+nlohmann::ordered_json layout_json(const Layout& layout);
+nlohmann::ordered_json frame_json(const Frame& frame);
+
+}  // namespace coteach::display

@@ -1,0 +1,58 @@
+# Operator display tier (docs/display.md): the view logic without a browser (unit), the
+# simulator's joystick topic with the real coteach-sim (dds), and browser tests: the real
+# coteach-display serving its page to a headless Debian Chromium driven by playwright-core,
+# fed over loopback DDS by coteach-display-feeder (browser). DDS domains 200-209.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(display_test_env "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
+set(display_test_dir ${CMAKE_CURRENT_BINARY_DIR}/run)
+file(MAKE_DIRECTORY ${display_test_dir})
+
+add_executable(test_display_view test_display_view.cpp)
+target_link_libraries(test_display_view PRIVATE coteach_display coteach_io GTest::gtest_main)
+target_compile_definitions(test_display_view PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_display_view DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
+
+add_executable(test_sim_joystick test_sim_joystick.cpp)
+target_include_directories(test_sim_joystick PRIVATE ${PROJECT_SOURCE_DIR}/tests/dds)
+target_link_libraries(test_sim_joystick PRIVATE coteach_sim_node coteach_io GTest::gtest_main)
+target_compile_definitions(test_sim_joystick PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  COTEACH_SIM_EXE="$<TARGET_FILE:coteach-sim>")
+add_dependencies(test_sim_joystick coteach-sim)
+gtest_discover_tests(test_sim_joystick WORKING_DIRECTORY ${display_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 60 ENVIRONMENT_MODIFICATION "${display_test_env}")
+
+# Test tool: publishes scripted instructions and joystick samples (commands on stdin).
+add_executable(coteach-display-feeder display_feeder.cpp)
+target_link_libraries(coteach-display-feeder PRIVATE coteach_app coteach_dds
+  nlohmann_json::nlohmann_json)
+
+# Browser tests: one per mode, plus stale banner, reconnect, update rate, browser joystick.
+# Missing node, chromium or playwright-core (deploy/test.sh installs them) fails the tests with
+# a message; nothing is skipped silently.
+find_program(COTEACH_NODE node)
+set(browser_cases bars circles none stale reconnect rate input)
+set(browser_domain 200)
+foreach(case IN LISTS browser_cases)
+  if(COTEACH_NODE)
+    add_test(NAME browser.${case}
+      COMMAND ${COTEACH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/display.test.js
+              --case ${case} --domain ${browser_domain}
+              --display $<TARGET_FILE:coteach-display>
+              --feeder $<TARGET_FILE:coteach-display-feeder>
+              --robot ${PROJECT_SOURCE_DIR}/config/robots/excavator.yaml
+              --out ${CMAKE_CURRENT_BINARY_DIR}/out/${case}
+              --docs-images ${PROJECT_SOURCE_DIR}/docs/images)
+  else()
+    add_test(NAME browser.${case} COMMAND sh -c
+      "echo 'browser tests need node (Debian nodejs; deploy/test.sh installs it)' >&2; exit 1")
+  endif()
+  # One browser at a time (each is a Chromium plus two processes on 2 cores).
+  set_tests_properties(browser.${case} PROPERTIES LABELS browser TIMEOUT 60
+    WORKING_DIRECTORY ${display_test_dir} ENVIRONMENT_MODIFICATION "${display_test_env}"
+    RESOURCE_LOCK coteach_browser)
+  math(EXPR browser_domain "${browser_domain} + 1")
+endforeach()
+# The update rate is measured in the page: nothing else of the suite runs meanwhile.
+set_tests_properties(browser.rate PROPERTIES PROCESSORS 2)

@@ -1,0 +1,573 @@
+#!/usr/bin/env node
+// Browser tests of the operator display: a real coteach-display serves its page to a headless
+// Debian Chromium (playwright-core, executablePath /usr/bin/chromium); coteach-display-feeder
+// publishes instructions and joystick samples over loopback DDS. One case per run:
+//
+//   node display.test.js --case bars|circles|none|stale|reconnect|rate|input --domain N
+//        --display EXE --feeder EXE --robot excavator.yaml --out DIR [--docs-images DIR]
+//
+// Screenshots go to --out; with COTEACH_UPDATE_DOCS_IMAGES=1 the mode screenshots are also
+// copied to --docs-images (docs/images/display-<mode>.png). Exit status 0 = pass.
+'use strict';
+const fs = require('fs');
+const os = require('os');
+const path = require('path');
+const http = require('http');
+const { spawn } = require('child_process');
+
+// ---- arguments and prerequisites (missing ones fail loudly, never skip) --------------------
+function parseArgs(argv) {
+  const a = {};
+  for (let i = 2; i < argv.length; i++) {
+    if (!argv[i].startsWith('--')) throw new Error('unexpected argument ' + argv[i]);
+    a[argv[i].slice(2)] = argv[i + 1];
+    i++;
+  }
+  for (const k of ['case', 'domain', 'display', 'feeder', 'robot', 'out']) {
+    if (!a[k]) throw new Error('missing --' + k);
+  }
+  return a;
+}
+const args = parseArgs(process.argv);
+const CHROMIUM = '/usr/bin/chromium';
+let chromium;
+try {
+  ({ chromium } = require(path.join(__dirname, 'node_modules', 'playwright-core')));
+} catch (e) {
+  console.error('FAIL: playwright-core is not installed in tests/browser: run ' +
+                '`npm ci` there (deploy/test.sh does it)');
+  process.exit(1);
+}
+if (!fs.existsSync(CHROMIUM)) {
+  console.error('FAIL: ' + CHROMIUM + ' is missing: apt-get install chromium ' +
+                '(deploy/debian-packages.txt; deploy/test.sh installs it)');
+  process.exit(1);
+}
+fs.rmSync(args.out, { recursive: true, force: true });
+fs.mkdirSync(args.out, { recursive: true });
+
+// ---- small helpers --------------------------------------------------------------------------
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+function log(...m) { console.log(`[${args.case}]`, ...m); }
+function check(cond, msg) { if (!cond) throw new Error('assertion failed: ' + msg); }
+function near(a, b, tol, msg) {
+  check(Math.abs(a - b) <= tol, `${msg}: ${a} not within ${tol} of ${b}`);
+}
+async function until(fn, timeoutMs, what) {
+  const t0 = Date.now();
+  for (;;) {
+    const v = await fn();
+    if (v) return v;
+    if (Date.now() - t0 > timeoutMs) throw new Error(`timed out after ${timeoutMs} ms: ${what}`);
+    await sleep(20);
+  }
+}
+const childEnv = { ...process.env };
+delete childEnv.ROS_DISCOVERY_SERVER;
+delete childEnv.FASTRTPS_DEFAULT_PROFILES_FILE;
+
+/// A child process with its output in a log file and line-wise matching on stdout + stderr.
+class Child {
+  constructor(name, exe, argv, opts = {}) {
+    this.name = name;
+    this.lines = [];
+    this.waiters = [];
+    this.logPath = path.join(args.out, name + '.log');
+    this.logFile = fs.openSync(this.logPath, 'a');
+    this.proc = spawn(exe, argv, { cwd: args.out, env: childEnv, stdio: ['pipe', 'pipe', 'pipe'], ...opts });
+    this.exited = new Promise((resolve) => this.proc.on('exit', (code, sig) => resolve(sig ? 128 : code)));
+    this.exitCode = null;
+    this.exited.then((c) => { this.exitCode = c; });
+    let buf = '';
+    const onData = (d) => {
+      fs.writeSync(this.logFile, d);
+      buf += d.toString();
+      let nl;
+      while ((nl = buf.indexOf('\n')) >= 0) {
+        const line = buf.slice(0, nl);
+        buf = buf.slice(nl + 1);
+        this.lines.push(line);
+        this.waiters = this.waiters.filter((w) => !w(line));
+      }
+    };
+    this.proc.stdout.on('data', onData);
+    this.proc.stderr.on('data', onData);
+  }
+  waitLine(re, timeoutMs) {
+    const found = this.lines.find((l) => re.test(l));
+    if (found) return Promise.resolve(found.match(re));
+    return new Promise((resolve, reject) => {
+      const t = setTimeout(() => reject(new Error(`${this.name}: no line ${re} within ${timeoutMs} ms; log:\n` +
+                                                 this.lines.slice(-20).join('\n'))), timeoutMs);
+      this.waiters.push((line) => {
+        const m = line.match(re);
+        if (m) { clearTimeout(t); resolve(m); return true; }
+        return false;
+      });
+    });
+  }
+  async stop(sig = 'SIGTERM', timeoutMs = 3000) {
+    if (this.exitCode !== null) return this.exitCode;
+    this.proc.kill(sig);
+    const r = await Promise.race([this.exited, sleep(timeoutMs).then(() => null)]);
+    if (r === null) { this.proc.kill('SIGKILL'); await this.exited; }
+    return r;
+  }
+}
+
+/// The feeder: commands on stdin, answered by "ok <cmd>" (in order).
+class Feeder extends Child {
+  constructor(extra = []) {
+    super('feeder', args.feeder, ['--domain', String(args.domain), ...extra]);
+    this.answered = 0;
+  }
+  async send(cmd, timeoutMs = 12000) {
+    const verb = cmd.split(' ')[0];
+    const seen = this.lines.filter((l) => /^(ok|error) /.test(l)).length;
+    this.proc.stdin.write(cmd + '\n');
+    await until(() => this.lines.filter((l) => /^(ok|error) /.test(l)).length > seen, timeoutMs,
+                'feeder answer to ' + verb);
+    const answer = this.lines.filter((l) => /^(ok|error) /.test(l))[seen];
+    check(answer === 'ok ' + verb, `feeder: ${cmd.slice(0, 60)} -> ${answer}`);
+  }
+  instruction(j) { return this.send('instruction ' + JSON.stringify(j)); }
+  joystick(axes, pattern = 'iso') { return this.send('joystick ' + JSON.stringify({ pattern, axes })); }
+}
+
+let displayRun = 0;
+const displays = [];  // every display started, stopped at the end whatever happened
+const pageErrors = [];
+async function startDisplay(extra = '', port = 0) {
+  displayRun++;
+  const cfg = path.join(args.out, `display${displayRun}.yaml`);
+  fs.writeFileSync(cfg, `name: display\nlog_level: info\nnetwork: {domain: ${args.domain}}\n` +
+                        `http_port: ${port}\nrobot: ${args.robot}\n${extra}`);
+  const d = new Child(`display${displayRun}`, args.display, ['--config', cfg]);
+  displays.push(d);
+  const m = await d.waitLine(/operator page on http:\/\/127\.0\.0\.1:(\d+)\//, 10000);
+  d.port = Number(m[1]);
+  d.url = `http://127.0.0.1:${d.port}/`;
+  return d;
+}
+
+function httpRequest(url, { method = 'GET', body = null, headers = {} } = {}) {
+  return new Promise((resolve, reject) => {
+    const req = http.request(url, { method, headers }, (res) => {
+      let data = '';
+      res.on('data', (c) => { data += c; });
+      res.on('end', () => resolve({ status: res.statusCode, body: data, headers: res.headers }));
+    });
+    req.on('error', reject);
+    if (body !== null) req.write(body);
+    req.end();
+  });
+}
+
+async function launchBrowser() {
+  // The flags of /work/shared/notes/browser-tests.md: background networking, component update
+  // and sync off, or Chromium reaches for outside hosts at start.
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'coteach-ui-'));
+  const ctx = await chromium.launchPersistentContext(dir, {
+    executablePath: CHROMIUM, headless: true, viewport: { width: 1280, height: 800 },
+    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+           '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  ctx.tmpDir = dir;
+  return ctx;
+}
+
+// ---- what the page shows --------------------------------------------------------------------
+const RED = 'rgb(200, 16, 46)';
+const GREEN = 'rgb(0, 132, 61)';
+
+/// Geometry and state of one stick axis' bar, measured on the rendered page.
+async function bar(page, stick, axis) {
+  return page.evaluate(([stick, axis]) => {
+    const t = document.querySelector(`#bars .track[data-stick="${stick}"][data-axis="${axis}"]`);
+    if (!t) return null;
+    // The inner (padding) box: the page places bars in per cent of it.
+    const o = t.getBoundingClientRect();
+    const r = { top: o.top + t.clientTop, left: o.left + t.clientLeft,
+                width: t.clientWidth, height: t.clientHeight };
+    const f = t.querySelector('.fill');
+    const fr = f.getBoundingClientRect();
+    const fs = getComputedStyle(f);
+    const op = t.querySelector('.op');
+    const or = op.getBoundingClientRect();
+    const vertical = axis === 'y';
+    const centre = vertical ? r.top + r.height / 2 : r.left + r.width / 2;
+    const arm = (vertical ? r.height : r.width) * 0.42;
+    const knobEdge = (vertical ? r.height : r.width) * 0.08;
+    const readout = document.querySelector(`#bars .readout[data-stick="${stick}"][data-axis="${axis}"]`);
+    let fill = null;
+    if (fs.display !== 'none' && fr.width > 0 && fr.height > 0) {
+      // + = up the page for y (push), right for x; length as a fraction of the arm.
+      const near = vertical ? (fr.bottom <= centre + 1 ? centre - fr.bottom : fr.top - centre)
+                            : (fr.left >= centre - 1 ? fr.left - centre : centre - fr.right);
+      const sign = vertical ? (fr.bottom <= centre + 1 ? 1 : -1) : (fr.left >= centre - 1 ? 1 : -1);
+      fill = { sign, length: (vertical ? fr.height : fr.width) / arm, gap: near - knobEdge,
+               colour: fs.backgroundColor, text: f.textContent };
+    }
+    let line = null;
+    if (getComputedStyle(op).display !== 'none') {
+      const c = vertical ? (or.top + or.bottom) / 2 : (or.left + or.right) / 2;
+      const off = vertical ? centre - c : c - centre;
+      line = Math.abs(off) < 2 ? 0 : Math.sign(off) * (Math.abs(off) - knobEdge) / arm;
+    }
+    return { state: t.dataset.state, desired: t.dataset.desired, actual: t.dataset.actual,
+             fill, line, readout: readout ? readout.textContent : '' };
+  }, [stick, axis]);
+}
+
+async function circle(page, stick) {
+  return page.evaluate((stick) => {
+    const c = document.querySelector(`#circles .circle[data-stick="${stick}"]`);
+    if (!c) return null;
+    const r = c.getBoundingClientRect();
+    return { state: c.dataset.state, colour: getComputedStyle(c).backgroundColor,
+             text: c.textContent, visible: r.width > 100 && r.height > 100 };
+  }, stick);
+}
+
+/// Fails when a screenshot is blank: decodes it in the browser and counts pixels that differ
+/// from the dominant (background) colour, and the red and green ones.
+async function pixelStats(ctx, png, clip) {
+  const p = await ctx.newPage();
+  try {
+    await p.setContent('<canvas id="c"></canvas>');
+    return await p.evaluate(async ([b64, clip]) => {
+      const img = new Image();
+      img.src = 'data:image/png;base64,' + b64;
+      await img.decode();
+      const c = document.getElementById('c');
+      c.width = img.width; c.height = img.height;
+      const g = c.getContext('2d');
+      g.drawImage(img, 0, 0);
+      const x0 = clip ? clip.x : 0, y0 = clip ? clip.y : 0;
+      const w = clip ? clip.width : img.width, h = clip ? clip.height : img.height;
+      const d = g.getImageData(x0, y0, w, h).data;
+      const counts = new Map();
+      let red = 0, green = 0;
+      for (let i = 0; i < d.length; i += 4) {
+        const k = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+        counts.set(k, (counts.get(k) || 0) + 1);
+        if (d[i] > 150 && d[i + 1] < 60 && d[i + 2] < 80) red++;
+        if (d[i] < 60 && d[i + 1] > 100 && d[i + 2] < 100) green++;
+      }
+      const total = d.length / 4;
+      const top = Math.max(...counts.values());
+      return { total, foreground: (total - top) / total, red, green, colours: counts.size };
+    }, [png.toString('base64'), clip || null]);
+  } finally {
+    await p.close();
+  }
+}
+
+async function screenshot(ctx, page, name, expect) {
+  const file = path.join(args.out, `display-${name}.png`);
+  const png = await page.screenshot({ path: file });
+  const s = await pixelStats(ctx, png);
+  log(`screenshot ${file}: ${(s.foreground * 100).toFixed(1)} % non-background, ` +
+      `${s.red} red, ${s.green} green pixels`);
+  check(s.foreground > (expect.foreground || 0.03), `page is blank (${name}): ${JSON.stringify(s)}`);
+  if (expect.red) check(s.red > expect.red, `too few red pixels in ${name}: ${s.red}`);
+  if (expect.green) check(s.green > expect.green, `too few green pixels in ${name}: ${s.green}`);
+  if (process.env.COTEACH_UPDATE_DOCS_IMAGES === '1' && args['docs-images']) {
+    fs.mkdirSync(args['docs-images'], { recursive: true });
+    fs.copyFileSync(file, path.join(args['docs-images'], `display-${name}.png`));
+    log('updated', path.join(args['docs-images'], `display-${name}.png`));
+  }
+  return s;
+}
+
+// ---- scenario ------------------------------------------------------------------------------
+// Boom up at 60 % (0.36 of 0.6 rad/s; ISO: pull the right stick), arm in at 50 % (0.4 of
+// 0.8 rad/s; ISO: pull the left stick), swing and bucket held.
+const INSTRUCTION = {
+  status: 'ok', policy_version: 7, subgoal: 2, instructed: '2132', confidence: 0.8,
+  joints: [
+    { joint: 'swing', direction: 0, magnitude: 0 },
+    { joint: 'boom', direction: 1, magnitude: 0.36 },
+    { joint: 'arm', direction: -1, magnitude: 0.4 },
+    { joint: 'bucket', direction: 0, magnitude: 0 },
+  ],
+};
+const ax = (stick, axis, deflection) => ({ stick, axis, deflection });
+// Arm right, boom pushed the wrong way.
+const JOY_WRONG_BOOM = [ax('left', 'x', 0), ax('left', 'y', -0.5), ax('right', 'y', 0.3), ax('right', 'x', 0)];
+const JOY_ALL_RIGHT = [ax('left', 'x', 0), ax('left', 'y', -0.5), ax('right', 'y', -0.58), ax('right', 'x', 0)];
+
+async function livePage(ctx, display, query = '') {
+  const page = ctx.pages()[0] || await ctx.newPage();
+  page.on('pageerror', (e) => pageErrors.push(e.message));
+  await page.goto(display.url + query);
+  await page.waitForSelector('#conn[data-state="live"]', { timeout: 10000 });
+  return page;
+}
+const pageStats = (page) => page.evaluate(() => ({ ...window.coteachStats }));
+const staleShown = (page) => page.evaluate(() => !document.getElementById('stale').hidden);
+
+const cases = {};
+
+cases.bars = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_WRONG_BOOM);
+  const page = await livePage(ctx, display);
+  check(await page.evaluate(() => document.body.dataset.mode) === 'bars', 'default mode from config');
+  await until(async () => (await bar(page, 'right', 'y')).state === 'mismatch', 3000, 'boom mismatch');
+  check(await page.textContent('#policy') === 'v7', 'policy version shown');
+  check(await page.textContent('#subgoal') === '2', 'subgoal shown');
+  await until(async () => !(await staleShown(page)), 2000, 'no stale banner while fed');
+  // Labels in the operator's words, on the side of the stick that does it.
+  const ends = await page.$$eval('#bars .stick[data-stick="right"] .end', (e) => e.map((x) => x.className + ':' + x.textContent));
+  check(ends.includes('end top:boom down') && ends.includes('end bottom:boom up') &&
+        ends.includes('end right:bucket dump') && ends.includes('end left:bucket curl'),
+        'right stick labels: ' + ends.join(', '));
+  const boom = await bar(page, 'right', 'y');
+  log('boom bar', JSON.stringify(boom));
+  check(boom.fill, 'boom has a desired bar');
+  check(boom.fill.sign === -1, 'boom up = pull: the bar points down the page');
+  near(boom.fill.length, 0.6, 0.02, 'boom bar length = 60 % of the arm');
+  near(boom.fill.gap, 0, 1.5, 'bar starts at the knob edge [px]');
+  check(boom.fill.colour === RED, 'mismatched bar is red: ' + boom.fill.colour);
+  check(boom.fill.text === '▼', 'mismatch glyph (not colour only): ' + boom.fill.text);
+  near(boom.line, 0.3, 0.03, 'operator line at +30 % (pushed)');
+  check(/Do: boom up 60 %/.test(boom.readout) && /you: boom down 30 %/.test(boom.readout) &&
+        /✗ ADJUST/.test(boom.readout), 'boom readout: ' + boom.readout);
+  const arm = await bar(page, 'left', 'y');
+  check(arm.fill && arm.fill.sign === -1, 'arm in = pull on the left stick');
+  near(arm.fill.length, 0.5, 0.02, 'arm bar length');
+  check(arm.fill.colour === GREEN && arm.fill.text === '✓', 'matched arm bar green with ✓');
+  check(/✓ MATCHED/.test(arm.readout), 'arm readout says matched: ' + arm.readout);
+  const swing = await bar(page, 'left', 'x');
+  check(swing.fill === null && swing.state === 'match', 'held swing: no bar, matched');
+  await screenshot(ctx, page, 'bars', { red: 1000, green: 1000 });
+  // The operator corrects the boom: red -> green.
+  await feeder.joystick(JOY_ALL_RIGHT);
+  const t0 = Date.now();
+  await until(async () => (await bar(page, 'right', 'y')).state === 'match', 2000, 'boom turns green');
+  const fixed = await bar(page, 'right', 'y');
+  check(fixed.fill.colour === GREEN && fixed.fill.text === '✓', 'boom bar green with ✓ after matching');
+  near(fixed.line, -0.58, 0.03, 'operator line follows the stick');
+  log(`red -> green ${Date.now() - t0} ms after the joystick sample changed`);
+  // Live mode switch with the buttons; the URL follows.
+  await page.click('#modes button[data-mode="circles"]');
+  check(await page.evaluate(() => document.body.dataset.mode) === 'circles', 'switched to circles');
+  check(/mode=circles/.test(page.url()), 'URL carries the mode: ' + page.url());
+  check(await page.isHidden('#bars') && await page.isVisible('#circles'), 'only circles visible');
+  return display;
+};
+
+cases.circles = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\n');  // the URL overrides the configuration
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  // Left: arm in at 20 % only (direction right: a circle has no magnitude); right: boom wrong.
+  await feeder.joystick([ax('left', 'y', -0.2), ax('right', 'y', 0.3)]);
+  const page = await livePage(ctx, display, '?mode=circles');
+  check(await page.isVisible('#circles') && await page.isHidden('#bars'), 'circles mode from URL');
+  await until(async () => (await circle(page, 'right')).state === 'mismatch', 3000, 'right red');
+  const left = await circle(page, 'left');
+  const right = await circle(page, 'right');
+  log('circles', JSON.stringify(left), JSON.stringify(right));
+  check(left.visible && right.visible, 'two large circles');
+  check(left.state === 'match' && left.colour === GREEN && /✓/.test(left.text), 'left green ✓');
+  check(right.colour === RED && /✗/.test(right.text), 'right red ✗');
+  // No direction or magnitude information in this mode.
+  const leaks = await page.evaluate(() => {
+    const v = document.getElementById('circles');
+    return /\d+ %|boom|arm|swing|bucket|▲|▼|◀|▶/.test(v.textContent);
+  });
+  check(!leaks, 'circles show no direction or magnitude');
+  await screenshot(ctx, page, 'circles', { red: 5000, green: 5000 });
+  await feeder.joystick([ax('left', 'y', -0.2), ax('right', 'y', -0.6)]);
+  await until(async () => (await circle(page, 'right')).colour === GREEN, 2000, 'right turns green');
+  // Bucket moved while it should be held: the right circle goes red again.
+  await feeder.joystick([ax('left', 'y', -0.2), ax('right', 'y', -0.6), ax('right', 'x', 0.5)]);
+  await until(async () => (await circle(page, 'right')).state === 'mismatch', 2000, 'bucket moved: red');
+  return display;
+};
+
+cases.none = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: none\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_WRONG_BOOM);
+  const page = await livePage(ctx, display);
+  check(await page.evaluate(() => document.body.dataset.mode) === 'none', 'none mode from config');
+  await until(async () => await page.textContent('#policy') === 'v7', 3000, 'header shows policy');
+  check(await page.isHidden('#bars') && await page.isHidden('#circles'), 'no bars, no circles');
+  check(await page.textContent('#conn') === '● LIVE', 'connection state shown');
+  await until(async () => !(await staleShown(page)), 2000, 'no stale banner while fed');
+  await screenshot(ctx, page, 'none', { foreground: 0.02 });
+  // The guidance area itself is blank: one colour only.
+  const box = await page.locator('main').boundingBox();
+  const png = await page.screenshot();
+  const g = await pixelStats(ctx, png, { x: Math.round(box.x), y: Math.round(box.y),
+                                         width: Math.round(box.width), height: Math.round(box.height) });
+  check(g.colours === 1, 'guidance area blank in none mode: ' + JSON.stringify(g));
+  return display;
+};
+
+cases.stale = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_ALL_RIGHT);
+  const page = await livePage(ctx, display);
+  await until(async () => !(await staleShown(page)), 3000, 'no banner while fed');
+  await until(async () => (await bar(page, 'right', 'y')).state === 'match', 3000, 'guidance shown');
+  let h = JSON.parse((await httpRequest(display.url + 'healthz')).body);
+  check(h.status === 'ok' && h.topics['rt/coteach/instruction'].age < 0.12 &&
+        h.topics['rt/coteach/joystick'].age < 0.12 && h.topics['rt/coteach/instruction'].samples > 0,
+        'healthz while fed: ' + JSON.stringify(h));
+  // Silence on both topics: banner within 3 periods (120 ms) + one frame + delivery.
+  await feeder.send('pause');
+  let t0 = Date.now();
+  await until(() => staleShown(page), 2000, 'stale banner after silence');
+  const appeared = Date.now() - t0;
+  const why = await page.textContent('#stale');
+  log(`stale banner ${appeared} ms after the feeder paused: ${why}`);
+  check(/no instruction for/.test(why) && /no joystick input for/.test(why), 'banner says why: ' + why);
+  check((await bar(page, 'right', 'y')).fill === null, 'no stale advice on screen');
+  await screenshot(ctx, page, 'stale', {});
+  h = JSON.parse((await httpRequest(display.url + 'healthz')).body);
+  check(h.status === 'stale' && h.topics['rt/coteach/instruction'].age > 0.12, 'healthz stale: ' + JSON.stringify(h));
+  // Recovery.
+  await feeder.send('resume');
+  t0 = Date.now();
+  await until(async () => !(await staleShown(page)), 2000, 'banner gone after recovery');
+  log(`banner gone ${Date.now() - t0} ms after the feeder resumed`);
+  await until(async () => (await bar(page, 'right', 'y')).state === 'match', 2000, 'guidance back');
+  // Only the joystick silent: the banner names it.
+  await feeder.send('pause joystick');
+  await until(() => staleShown(page), 2000, 'banner for a silent joystick');
+  const why2 = await page.textContent('#stale');
+  check(/no joystick input/.test(why2) && !/no instruction/.test(why2), 'joystick-only banner: ' + why2);
+  check((await bar(page, 'right', 'y')).state === 'unknown', 'operator unknown without joystick');
+  await feeder.send('resume joystick');
+  await until(async () => !(await staleShown(page)), 2000, 'banner gone again');
+  return display;
+};
+
+cases.reconnect = async ({ ctx, feeder }) => {
+  let display = await startDisplay('mode: bars\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_ALL_RIGHT);
+  const page = await livePage(ctx, display);
+  await until(async () => !(await staleShown(page)), 3000, 'live and fresh');
+  // Stop the service with the event stream open: exit 0 within 2 s.
+  const t0 = Date.now();
+  const code = await display.stop('SIGTERM', 2000);
+  const took = Date.now() - t0;
+  log(`display stopped with an open event stream in ${took} ms, exit ${code}`);
+  check(code === 0 && took < 2000, `clean stop within 2 s (exit ${code}, ${took} ms)`);
+  await until(async () => (await page.getAttribute('#conn', 'data-state')) === 'reconnecting', 3000,
+              'page shows reconnecting');
+  check(/RECONNECTING/.test(await page.textContent('#conn')), 'reconnecting in words');
+  await until(() => staleShown(page), 2000, 'stale banner while disconnected');
+  check(/no updates from the display service/.test(await page.textContent('#stale')), 'banner says why');
+  const before = await pageStats(page);
+  await sleep(700);  // a few failed retries
+  display = await startDisplay('mode: bars\n', display.port);
+  const t1 = Date.now();
+  await until(async () => (await page.getAttribute('#conn', 'data-state')) === 'live', 8000,
+              'page reconnects by itself');
+  log(`page live again ${Date.now() - t1} ms after the restart`);
+  await until(async () => !(await staleShown(page)), 5000, 'fresh data after reconnect');
+  const after = await pageStats(page);
+  check(after.opened > before.opened && after.frames > before.frames, 'new stream, new frames');
+  check((await bar(page, 'right', 'y')).state === 'match', 'guidance back after reconnect');
+  return display;
+};
+
+cases.rate = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_ALL_RIGHT);
+  const page = await livePage(ctx, display);
+  await sleep(500);
+  // Measured in the page: frames counted over 3 s of its own clock.
+  const r = await page.evaluate(async () => {
+    const s = window.coteachStats;
+    const f0 = s.frames, t0 = performance.now();
+    await new Promise((res) => setTimeout(res, 3000));
+    return { hz: (s.frames - f0) * 1000 / (performance.now() - t0), rolling: s.rateHz };
+  });
+  log(`update rate in the page: ${r.hz.toFixed(1)} Hz over 3 s (rolling 2 s: ${r.rolling.toFixed(1)} Hz)`);
+  check(r.hz >= 20, `update rate ${r.hz.toFixed(1)} Hz >= 20 Hz`);
+  check(r.hz <= 30, `update rate ${r.hz.toFixed(1)} Hz <= 30 Hz (25 Hz configured)`);
+  check(r.rolling >= 20, 'window.coteachStats.rateHz >= 20');
+  return display;
+};
+
+cases.input = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\naccept_browser_joystick: true\nrobot_id: sim1\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);  // no joystick samples from the feeder in this case
+  const page = await livePage(ctx, display);
+  await until(async () => /Keyboard/.test(await page.textContent('#input')), 3000, 'keyboard hint');
+  // Hold K (right stick pulled: boom up) and watch the sample arrive on DDS and on the page.
+  await page.keyboard.down('k');
+  const rx = await feeder.waitLine(/^joystick-rx (.*"deflection":-1.*)$/, 3000);
+  const sample = JSON.parse(rx[1]);
+  const ry = sample.axes.find((a) => a.stick === 'right' && a.axis === 'y');
+  check(sample.robot_id === 'sim1' && sample.pattern === 'iso' && ry && ry.deflection === -1,
+        'browser joystick on rt/coteach/joystick: ' + rx[1]);
+  await until(async () => (await bar(page, 'right', 'y')).actual === '-1.000', 2000,
+              'the page shows its own input as the operator line');
+  await page.keyboard.up('k');
+  await until(async () => (await bar(page, 'right', 'y')).actual === '0.000', 2000, 'released');
+  // Only JSON, only known axes, in range.
+  const bad = await httpRequest(display.url + 'api/joystick', { method: 'POST', body: '{"axes":[]}',
+                                                               headers: { 'Content-Type': 'text/plain' } });
+  check(bad.status === 415, 'non-JSON post refused: ' + bad.status);
+  const range = await httpRequest(display.url + 'api/joystick', {
+    method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ axes: [{ stick: 'right', axis: 'y', deflection: 3 }] }) });
+  check(range.status === 400 && /\[-1, 1\]/.test(range.body), 'out of range refused: ' + range.body);
+  const st = await pageStats(page);
+  check(st.posted >= 2 && st.postErrors === 0, 'page posted (press and release): ' + JSON.stringify(st));
+  return display;
+};
+
+// ---- main ------------------------------------------------------------------------------------
+(async () => {
+  const run = cases[args.case];
+  if (!run) throw new Error('unknown case ' + args.case);
+  const t0 = Date.now();
+  let ctx = null, feeder = null, display = null;
+  let failed = null;
+  try {
+    feeder = new Feeder(args.case === 'input' ? ['--echo-joystick'] : []);
+    await feeder.waitLine(/^ready$/, 10000);
+    ctx = await launchBrowser();
+    display = await run({ ctx, feeder });
+    check(pageErrors.length === 0, 'script errors in the page: ' + pageErrors.join('; '));
+  } catch (e) {
+    failed = e;
+  }
+  try {
+    if (ctx) { await ctx.close(); fs.rmSync(ctx.tmpDir, { recursive: true, force: true }); }
+  } catch (e) { /* the browser is gone */ }
+  for (const d of displays) {
+    if (d.exitCode !== null) continue;
+    const code = await d.stop('SIGTERM', 3000);
+    if (!failed && d === display && code !== 0) failed = new Error('display exit status ' + code);
+  }
+  if (feeder) {
+    feeder.proc.stdin.end();
+    await feeder.stop('SIGTERM', 3000);
+  }
+  if (failed) {
+    console.error(`[${args.case}] FAIL: ${failed.stack || failed}`);
+    console.error(`logs and screenshots: ${args.out}`);
+    process.exit(1);
+  }
+  log(`PASS in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  process.exit(0);
+})().catch((e) => { console.error(e); process.exit(1); });

@@ -1,0 +1,323 @@
+// What the operator display shows, without a browser: layout from the robot description, bars
+// (desired deflection, operator deflection, match), circles, stale detection, browser joystick
+// input parsing.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "../unit/temp_dir.hpp"
+#include "coteach/io/error.hpp"
+#include "coteach/io/robot_yaml.hpp"
+#include "display_node.hpp"
+#include "display_view.hpp"
+
+namespace coteach::display {
+namespace {
+
+const std::filesystem::path kRobots = std::filesystem::path(COTEACH_SOURCE_DIR) / "config/robots";
+
+msg::JointCommand joint(const std::string& name, int direction, double magnitude) {
+  msg::JointCommand c;
+  c.joint(name);
+  c.direction(static_cast<std::int16_t>(direction));
+  c.magnitude(magnitude);
+  return c;
+}
+
+msg::StickCommand stick(const std::string& s, const std::string& axis, double d) {
+  msg::StickCommand c;
+  c.stick(s);
+  c.axis(axis);
+  c.deflection(d);
+  return c;
+}
+
+/// Boom up at 60 % of its max velocity (0.36 of 0.6 rad/s), arm in at 50 % (0.4 of 0.8), swing
+/// and bucket held.
+msg::Instruction boom_up_arm_in() {
+  msg::Instruction m;
+  m.robot_id("sim1");
+  m.status(msg::INSTRUCTION_OK);
+  m.policy_version(7);
+  m.subgoal(2);
+  m.instructed_primitive("2132");
+  m.joints({joint("swing", 0, 0.0), joint("boom", 1, 0.36), joint("arm", -1, 0.4),
+            joint("bucket", 0, 0.0)});
+  return m;
+}
+
+msg::JoystickInput sticks(std::vector<msg::StickCommand> axes, const std::string& pattern = "iso") {
+  msg::JoystickInput j;
+  j.robot_id("sim1");
+  j.pattern(pattern);
+  j.axes(std::move(axes));
+  return j;
+}
+
+class DisplayView : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    robot_ = io::load_robot(kRobots / "excavator.yaml");
+    layout_ = make_layout(robot_, "iso");
+  }
+  /// Index of the layout axis of stick.axis.
+  std::size_t axis(const std::string& s, const std::string& a) const {
+    for (std::size_t i = 0; i < layout_.axes.size(); ++i) {
+      if (layout_.axes[i].stick == s && layout_.axes[i].axis == a) return i;
+    }
+    ADD_FAILURE() << "no axis " << s << "." << a;
+    return 0;
+  }
+  Frame frame(const msg::Instruction* ins, const msg::JoystickInput* joy, double ins_age = 0.01,
+              double joy_age = 0.01) const {
+    FrameInput in;
+    in.robot_id = "sim1";
+    in.instruction = ins;
+    in.instruction_age = ins_age;
+    in.joystick = joy;
+    in.joystick_age = joy_age;
+    return compute_frame(layout_, in, options_);
+  }
+  RobotModel robot_;
+  Layout layout_;
+  ViewOptions options_;  // band 0.25, dead zone 0.05, stale after 0.12 s
+};
+
+TEST_F(DisplayView, LayoutFollowsThePatternWithTheOperatorsWords) {
+  ASSERT_EQ(layout_.axes.size(), 4u);
+  ASSERT_EQ(layout_.sticks.size(), 2u);
+  EXPECT_EQ(layout_.sticks[0].name, "left");
+  EXPECT_EQ(layout_.sticks[1].name, "right");
+  const AxisLayout& lx = layout_.axes[axis("left", "x")];
+  EXPECT_EQ(layout_.joints[lx.joint].name, "swing");
+  EXPECT_EQ(lx.positive_words, "swing right");  // sign -1: stick right = swing right
+  EXPECT_EQ(lx.negative_words, "swing left");
+  const AxisLayout& ry = layout_.axes[axis("right", "y")];
+  EXPECT_EQ(layout_.joints[ry.joint].name, "boom");
+  EXPECT_EQ(ry.positive_words, "boom down");  // push = boom down
+  EXPECT_EQ(ry.negative_words, "boom up");
+  EXPECT_EQ(layout_.axes[axis("right", "x")].positive_words, "bucket dump");
+  EXPECT_EQ(layout_.axes[axis("left", "y")].positive_words, "arm out");
+
+  const Layout sae = make_layout(robot_, "sae");
+  for (const AxisLayout& a : sae.axes) {
+    if (a.stick == "left" && a.axis == "y") {
+      EXPECT_EQ(sae.joints[a.joint].name, "boom");
+    }
+    if (a.stick == "right" && a.axis == "y") {
+      EXPECT_EQ(sae.joints[a.joint].name, "arm");
+    }
+  }
+  EXPECT_THROW(make_layout(robot_, "nope"), std::invalid_argument);
+}
+
+TEST_F(DisplayView, AnyJointCountAndSticksFromTheDescription) {
+  const Layout arm6 = make_layout(io::load_robot(kRobots / "arm6.yaml"), "dual");
+  EXPECT_EQ(arm6.axes.size(), 6u);
+  EXPECT_EQ(arm6.sticks.size(), 3u);  // left, right, aux
+  const Layout loader = make_layout(io::load_robot(kRobots / "wheel_loader.yaml"), "single");
+  EXPECT_EQ(loader.axes.size(), 2u);
+  EXPECT_EQ(loader.sticks.size(), 1u);
+  // A joint on no stick of the pattern still gets a bar (stick empty), after the stick axes.
+  RobotModel r = robot_;
+  r.control_patterns = {{"three", {}}};
+  r.control_patterns[0].axes = {robot_.control_patterns[0].axes[0]};
+  const Layout l = make_layout(r, "three");
+  ASSERT_EQ(l.axes.size(), 4u);
+  EXPECT_FALSE(l.axes[0].stick.empty());
+  for (std::size_t i = 1; i < 4; ++i) EXPECT_TRUE(l.axes[i].stick.empty());
+  EXPECT_EQ(l.axes[1].positive_words, "boom up");
+}
+
+TEST_F(DisplayView, BarsShowDirectionMagnitudeAndMatch) {
+  const msg::Instruction ins = boom_up_arm_in();
+  // Boom up is a pull on the right stick (sign -1): desired deflection -0.6.
+  const msg::JoystickInput wrong = sticks({stick("right", "y", 0.3), stick("left", "y", -0.5)});
+  Frame f = frame(&ins, &wrong);
+  EXPECT_TRUE(f.guidance);
+  EXPECT_FALSE(f.stale());
+  EXPECT_EQ(f.policy_version, 7u);
+  EXPECT_EQ(f.subgoal, 2);
+  const AxisView& boom = f.axes[axis("right", "y")];
+  ASSERT_TRUE(boom.desired.has_value());
+  EXPECT_NEAR(*boom.desired, -0.6, 1e-12);
+  EXPECT_NEAR(*boom.actual, 0.3, 1e-12);
+  EXPECT_FALSE(boom.matched);
+  EXPECT_EQ(boom.desired_text, "boom up 60 %");
+  EXPECT_EQ(boom.actual_text, "boom down 30 %");
+  const AxisView& arm = f.axes[axis("left", "y")];
+  EXPECT_NEAR(*arm.desired, -0.5, 1e-12);  // arm in, sign +1
+  EXPECT_TRUE(arm.matched);
+  EXPECT_EQ(arm.desired_text, "arm in 50 %");
+  // Held joints: desired 0, operator at rest matches.
+  const AxisView& swing = f.axes[axis("left", "x")];
+  EXPECT_EQ(*swing.desired, 0.0);
+  EXPECT_EQ(swing.desired_text, "hold swing");
+  EXPECT_TRUE(swing.matched);
+  EXPECT_EQ(swing.actual_text, "swing still");
+  EXPECT_FALSE(std::signbit(*swing.actual));  // sign -1 axis at rest: 0, not -0
+
+  // Within the band (|-0.5 - -0.6| = 0.1 <= 0.25 * 0.6): green; beyond it (0.3 short): not.
+  const msg::JoystickInput close = sticks({stick("right", "y", -0.5), stick("left", "y", -0.5)});
+  EXPECT_TRUE(frame(&ins, &close).axes[axis("right", "y")].matched);
+  const msg::JoystickInput weak = sticks({stick("right", "y", -0.3), stick("left", "y", -0.5)});
+  const Frame w = frame(&ins, &weak);
+  EXPECT_FALSE(w.axes[axis("right", "y")].matched);
+  EXPECT_TRUE(w.axes[axis("right", "y")].direction_matched);
+  // Moving a held joint breaks the match of its axis.
+  const msg::JoystickInput swinging =
+      sticks({stick("left", "x", 0.4), stick("right", "y", -0.6), stick("left", "y", -0.5)});
+  EXPECT_FALSE(frame(&ins, &swinging).axes[axis("left", "x")].matched);
+}
+
+TEST_F(DisplayView, MatchRulesAtTheEdges) {
+  EXPECT_TRUE(deflection_matches(0.0, 0.05, options_));   // at rest within the dead zone
+  EXPECT_FALSE(deflection_matches(0.0, 0.06, options_));
+  EXPECT_FALSE(deflection_matches(0.6, -0.6, options_));  // wrong direction
+  EXPECT_TRUE(deflection_matches(0.6, 0.74, options_));   // band: 0.25 * 0.6 = 0.15
+  EXPECT_FALSE(deflection_matches(0.6, 0.76, options_));
+  // Small desired values: at least kMinTolerance (0.05) of tolerance.
+  EXPECT_TRUE(deflection_matches(0.1, 0.14, options_));
+  EXPECT_FALSE(deflection_matches(0.1, 0.16, options_));
+  // A desired deflection inside the dead zone is a hold.
+  EXPECT_TRUE(deflection_matches(0.04, 0.0, options_));
+  EXPECT_TRUE(direction_matches(0.6, 0.1, options_));
+  EXPECT_FALSE(direction_matches(0.6, 0.04, options_));
+  EXPECT_FALSE(direction_matches(-0.6, 0.3, options_));
+}
+
+TEST_F(DisplayView, CirclesJudgeDirectionPerStick) {
+  const msg::Instruction ins = boom_up_arm_in();
+  // Left stick: arm in (right direction, only 20 %): a circle has no magnitude, so green.
+  // Right stick: boom pushed down instead of pulled up: red.
+  const msg::JoystickInput j = sticks({stick("left", "y", -0.2), stick("right", "y", 0.3)});
+  Frame f = frame(&ins, &j);
+  ASSERT_EQ(f.sticks.size(), 2u);
+  EXPECT_EQ(f.sticks[0].name, "left");
+  EXPECT_EQ(f.sticks[0].state, StickState::kMatch);
+  EXPECT_EQ(f.sticks[1].state, StickState::kMismatch);
+  // Bucket (right x) moved while it should be held: the right stick stays red even with the
+  // boom right.
+  const msg::JoystickInput k =
+      sticks({stick("left", "y", -0.2), stick("right", "y", -0.6), stick("right", "x", 0.5)});
+  EXPECT_EQ(frame(&ins, &k).sticks[1].state, StickState::kMismatch);
+  const msg::JoystickInput ok = sticks({stick("left", "y", -0.2), stick("right", "y", -0.6)});
+  EXPECT_EQ(frame(&ins, &ok).sticks[1].state, StickState::kMatch);
+  // No joystick: unknown, not red.
+  EXPECT_EQ(frame(&ins, nullptr).sticks[1].state, StickState::kUnknown);
+}
+
+TEST_F(DisplayView, StaleAfterSilenceAndNoAdviceWithoutAFreshOkInstruction) {
+  const msg::Instruction ins = boom_up_arm_in();
+  const msg::JoystickInput j = sticks({stick("right", "y", -0.6)});
+  Frame f = frame(&ins, &j, 0.11, 0.11);
+  EXPECT_FALSE(f.stale());
+  f = frame(&ins, &j, 0.13, 0.01);  // 3 periods at 25 Hz = 0.12 s
+  EXPECT_TRUE(f.instruction_stale);
+  EXPECT_FALSE(f.joystick_stale);
+  EXPECT_TRUE(f.stale());
+  EXPECT_FALSE(f.guidance);
+  for (const AxisView& a : f.axes) EXPECT_FALSE(a.desired.has_value());
+  for (const StickView& s : f.sticks) EXPECT_EQ(s.state, StickState::kNone);
+  f = frame(&ins, &j, 0.01, 0.5);
+  EXPECT_TRUE(f.joystick_stale);
+  EXPECT_TRUE(f.guidance);
+  EXPECT_FALSE(f.axes[axis("right", "y")].actual.has_value());  // unknown, not "still"
+  EXPECT_FALSE(f.axes[axis("right", "y")].matched);
+  f = frame(nullptr, nullptr);
+  EXPECT_TRUE(f.instruction_stale);
+  EXPECT_TRUE(f.joystick_stale);
+  EXPECT_FALSE(f.instruction_age.has_value());
+  EXPECT_EQ(f.status_text, "waiting for instructions");
+
+  msg::Instruction no_policy = ins;
+  no_policy.status(msg::INSTRUCTION_NO_POLICY);
+  f = frame(&no_policy, &j);
+  EXPECT_FALSE(f.guidance);
+  EXPECT_EQ(f.status, "no-policy");
+  EXPECT_EQ(f.status_text, "no policy yet");
+  EXPECT_FALSE(f.axes[axis("right", "y")].desired.has_value());
+  // The operator's deflection is still shown.
+  EXPECT_NEAR(*f.axes[axis("right", "y")].actual, -0.6, 1e-12);
+}
+
+TEST_F(DisplayView, JoystickInAnotherPatternIsReadInItsOwn) {
+  const msg::Instruction ins = boom_up_arm_in();
+  // SAE: left y drives the boom (sign -1). Pulling it (-0.6) is boom up, which the ISO display
+  // shows on the right stick's y axis.
+  const msg::JoystickInput sae = sticks({stick("left", "y", -0.6)}, "sae");
+  const auto fr = joystick_joint_fractions(layout_, sae);
+  EXPECT_NEAR(fr[1], 0.6, 1e-12);
+  const Frame f = frame(&ins, &sae);
+  EXPECT_NEAR(*f.axes[axis("right", "y")].actual, -0.6, 1e-12);
+  EXPECT_TRUE(f.axes[axis("right", "y")].matched);
+  EXPECT_NEAR(*f.axes[axis("left", "y")].actual, 0.0, 1e-12);  // the arm does not move
+}
+
+TEST_F(DisplayView, FrameJsonCarriesNullsForUnknowns) {
+  const msg::Instruction ins = boom_up_arm_in();
+  const auto j = frame_json(frame(&ins, nullptr));
+  EXPECT_TRUE(j["joystick_age"].is_null());
+  EXPECT_TRUE(j["axes"][0]["actual"].is_null());
+  EXPECT_EQ(j["axes"][axis("right", "y")]["desired_text"], "boom up 60 %");
+  EXPECT_EQ(j["sticks"][1]["state"], "unknown");
+  EXPECT_EQ(j["stale"], true);
+  const auto l = layout_json(layout_);
+  EXPECT_EQ(l["axes"].size(), 4u);
+  EXPECT_EQ(l["sticks"][1]["name"], "right");
+}
+
+TEST_F(DisplayView, BrowserJoystickIsValidated) {
+  const msg::JoystickInput j = parse_browser_joystick(
+      layout_, R"({"axes": [{"stick": "right", "axis": "y", "deflection": -1}], "device": "x"})");
+  EXPECT_EQ(j.pattern(), "iso");
+  ASSERT_EQ(j.axes().size(), 1u);
+  EXPECT_EQ(j.axes()[0].deflection(), -1.0);
+  for (const char* bad : {"", "[]", "{\"axes\": 3}", "{\"axes\": [{\"stick\": \"right\"}]}",
+                          R"({"axes": [{"stick": "right", "axis": "y", "deflection": 1.5}]})",
+                          R"({"axes": [{"stick": "aux", "axis": "y", "deflection": 0.5}]})",
+                          R"({"axes": [{"stick": "right", "axis": "y", "deflection": "1"}]})"}) {
+    EXPECT_THROW(parse_browser_joystick(layout_, bad), std::invalid_argument) << bad;
+  }
+}
+
+TEST(DisplayConfig, ExampleAndDefaults) {
+  app::LaunchOptions o;
+  o.config = std::filesystem::path(COTEACH_SOURCE_DIR) / "config/services/display.yaml";
+  const DisplayConfig c = load_display_config(o);
+  EXPECT_EQ(c.http.bind, "127.0.0.1");  // loopback unless a site configuration says otherwise
+  EXPECT_EQ(c.http.port, 8470);
+  EXPECT_EQ(c.mode, "bars");
+  EXPECT_EQ(c.pattern, "iso");
+  EXPECT_TRUE(std::filesystem::exists(c.robot)) << c.robot;
+  EXPECT_EQ(c.stale_periods, 3);
+  EXPECT_EQ(c.update_rate_hz, 25.0);
+  EXPECT_FALSE(c.accept_browser_joystick);
+  const DisplayConfig d = load_display_config(app::LaunchOptions{});
+  EXPECT_EQ(d.http.bind, "127.0.0.1");
+  EXPECT_TRUE(d.robot.empty());  // the built-in excavator
+}
+
+TEST(DisplayConfig, BadValuesNameFileLineAndField) {
+  test::TempDir dir;
+  auto error_of = [&](const std::string& body) -> std::string {
+    app::LaunchOptions o;
+    o.config = dir.write("display.yaml", "name: display\n" + body);
+    try {
+      load_display_config(o);
+    } catch (const io::InputError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  EXPECT_NE(error_of("mode: bar\n").find("display.yaml:2: field 'mode'"), std::string::npos)
+      << error_of("mode: bar\n");
+  EXPECT_NE(error_of("pattern: sea\n").find("field 'pattern'"), std::string::npos);
+  EXPECT_NE(error_of("http_port: 70000\n").find("field 'http_port'"), std::string::npos);
+  EXPECT_NE(error_of("match_band: 0\n").find("field 'match_band'"), std::string::npos);
+  EXPECT_NE(error_of("stale_period: 3\n").find("stale_period"), std::string::npos);  // typo
+}
+
+}  // namespace
+}  // namespace coteach::display

@@ -8,10 +8,13 @@
 
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
+#include "coteach/io/atomic_file.hpp"
 #include "coteach/io/manifest.hpp"
 #include "coteach/io/robot_yaml.hpp"
 #include "coteach/sim/excavator_sim.hpp"
 #include "coteach/sim/scripted_expert.hpp"
+#include "coteach/study/live_operator.hpp"
+#include "coteach/study/study_yaml.hpp"
 
 namespace coteach::sim_node {
 namespace {
@@ -41,9 +44,24 @@ SimNodeConfig load_sim_node_config(const app::LaunchOptions& options) {
   m.optional("publish_demos", c.publish_demos);
   m.optional("operator", c.operator_mode);
   if (c.operator_mode != "replay" && c.operator_mode != "follow" &&
-      c.operator_mode != "joystick") {
-    m.fail("operator", "must be 'replay', 'follow' or 'joystick'");
+      c.operator_mode != "joystick" && c.operator_mode != "novice") {
+    m.fail("operator", "must be 'replay', 'follow', 'joystick' or 'novice'");
   }
+  m.optional("novice_display", c.novice_display);
+  if (c.novice_display != "bars" && c.novice_display != "circles" &&
+      c.novice_display != "none") {
+    m.fail("novice_display", "must be 'bars', 'circles' or 'none'");
+  }
+  int novice_seed = static_cast<int>(c.novice_seed);
+  m.optional("novice_seed", novice_seed);
+  if (novice_seed < 0) m.fail("novice_seed", "must be >= 0");
+  c.novice_seed = static_cast<std::uint64_t>(novice_seed);
+  m.optional("novice_cycles", c.novice_cycles);
+  if (c.novice_cycles < 1) m.fail("novice_cycles", "must be >= 1");
+  m.optional("sessions", c.sessions);
+  if (c.sessions < 0) m.fail("sessions", "must be >= 0 (0 = until stopped)");
+  m.optional_path("study", c.study);
+  m.optional_path("summary_file", c.summary_file);
   m.optional("pattern", c.pattern);
   m.optional("publish_joystick", c.publish_joystick);
   m.optional("joystick_timeout_ms", c.joystick_timeout_ms);
@@ -124,7 +142,11 @@ SimNode::SimNode(SimNodeConfig config) : config_(std::move(config)) {
     throw std::invalid_argument("pattern: robot '" + robot_.name + "' has no control pattern '" +
                                 config_.pattern + "'");
   }
-  if (config_.operator_mode == "follow") {
+  if (config_.operator_mode == "novice" && !sim::excavator_geometry(robot_)) {
+    throw std::invalid_argument("operator: 'novice' needs the excavator (swing, boom, arm, "
+                                "bucket); robot '" + robot_.name + "' is not one");
+  }
+  if (config_.operator_mode == "follow" || config_.operator_mode == "novice") {
     instruction_in_ = std::make_unique<dds::Reader<msg::InstructionPubSubType>>(
         *participant_, dds::topics::kInstruction, dds::qos::event_reader(64), 64);
     instruction_in_->set_notify([] {});  // polled once per sample period
@@ -285,7 +307,14 @@ void SimNode::wait_for_readers() {
 void SimNode::run() {
   status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
   wait_for_readers();
-  if (config_.operator_mode == "follow" || config_.operator_mode == "joystick") {
+  if (config_.operator_mode == "novice") {
+    novice();
+    if (config_.sessions > 0) {  // done: the run is over
+      status_->publish(msg::SERVICE_STOPPING, 0, counters_, "");
+      status_->flush(200ms);
+      return;
+    }
+  } else if (config_.operator_mode == "follow" || config_.operator_mode == "joystick") {
     drive();
   } else {
     replay();
@@ -401,6 +430,154 @@ void SimNode::drive() {
       if (wait.count() > 0 && wait_for_stop(wait)) return;
     }
     time_offset += config_.follow_duration + dt;
+  }
+}
+
+void SimNode::write_summary(const std::string& text) {
+  if (config_.summary_file.empty()) return;
+  try {
+    io::write_file_atomic(config_.summary_file, text);
+  } catch (const std::exception& e) {
+    spdlog::error("summary_file: {}", e.what());
+  }
+}
+
+void SimNode::novice() {
+  const ControlPattern& pattern = *robot_.find_pattern(config_.pattern);
+  study::StudyConfig sc =
+      config_.study.empty() ? study::StudyConfig{} : study::load_study_config(config_.study);
+  sc.pattern = config_.pattern;
+  const sim::Display display = config_.novice_display == "bars"      ? sim::Display::kBars
+                               : config_.novice_display == "circles" ? sim::Display::kCircles
+                                                                      : sim::Display::kNone;
+  study::LiveOperator op(robot_, sc, display, config_.novice_seed);
+  const double dt = 1.0 / robot_.sample_rate;
+  const auto period = std::chrono::duration_cast<dds::Clock::duration>(
+      std::chrono::duration<double>(dt / config_.speed));
+  const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
+  auto next_status = dds::Clock::now() + status_period;
+  const auto wall_start = dds::Clock::now();
+  std::vector<study::CycleMetrics> all;
+  std::uint64_t instructions = 0, answered = 0, samples = 0, policy_version = 0;
+  double time_offset = 0.0, simulated = 0.0;
+  for (int session = 0; (config_.sessions == 0 || session < config_.sessions) &&
+                        !stop_requested();
+       ++session) {
+    const sim::TruckTask task = study::draw_task(
+        robot_, sim::derive_seed(config_.novice_seed, static_cast<std::uint64_t>(session), 3));
+    Demonstration placement;
+    placement.name = "novice session " + std::to_string(session + 1);
+    placement.objects = task.objects();
+    publish_task(placement);
+    if (wait_for_stop(std::chrono::milliseconds(config_.start_delay_ms))) break;
+    op.begin(task);
+    op.show({});
+    auto next = dds::Clock::now();
+    double cycle_start = 0.0;
+    std::size_t dumps = 0;
+    std::uint64_t last_sequence = 0;
+    bool timed_out = false;
+    while (!stop_requested() && dumps < static_cast<std::size_t>(config_.novice_cycles)) {
+      // What arrived since the last sample: the screen shows the newest instruction; the one
+      // answering the last sample also goes into the cycle metrics.
+      while (auto ins = instruction_in_->try_take()) {
+        if (ins->robot_id() != config_.robot_id) continue;
+        ++instructions;
+        policy_version = ins->policy_version();
+        std::vector<double> shown;
+        if (ins->status() == msg::INSTRUCTION_OK) {
+          shown.assign(pattern.axes.size(), 0.0);
+          for (std::size_t a = 0; a < pattern.axes.size(); ++a) {
+            for (const msg::StickCommand& c : ins->sticks()) {
+              if (c.stick() == pattern.axes[a].stick && c.axis() == pattern.axes[a].axis) {
+                shown[a] = std::clamp(c.deflection(), -1.0, 1.0);
+              }
+            }
+          }
+          if (samples > 0 && ins->source_sequence() == last_sequence) {
+            try {
+              op.answer(primitive_from_string(ins->current_primitive(), robot_.dof()),
+                        ins->erroneous());
+              ++answered;
+            } catch (const std::invalid_argument&) {
+              ++counters_["instructions_malformed"];
+            }
+          }
+        }
+        op.show(shown);
+      }
+      const sim::PlantEvent event = op.step();
+      const sim::ExcavatorPlant& plant = op.plant();
+      msg::RobotState state;
+      state.robot_id(config_.robot_id);
+      state.stamp(time_offset + plant.time());
+      last_sequence = sequence_;
+      state.sequence_number(sequence_++);
+      state.position(std::vector<double>(plant.position().data(),
+                                         plant.position().data() + plant.position().size()));
+      state.velocity(op.measured_velocity());
+      state.pose().x(plant.pose()[0]);
+      state.pose().y(plant.pose()[1]);
+      state.pose().z(plant.pose()[2]);
+      state.pose().pitch(plant.pose()[3]);
+      state.joystick(op.deflection());
+      state_out_->write(state);
+      ++samples;
+      ++counters_["states_sent"];
+      publish_joystick(pattern, state.stamp(), op.deflection());
+      if (event == sim::PlantEvent::kDump) {
+        ++dumps;
+        ++counters_["dumps"];
+        cycle_start = plant.time();
+        spdlog::info("session {}: cycle {} done at {:.1f} s, dump {:.3f} m above the bed",
+                     session + 1, dumps, plant.time(), plant.monitor().last_dump_height());
+      } else if (event == sim::PlantEvent::kSpill) {
+        ++counters_["spills"];
+      } else if (plant.time() - cycle_start >= sc.max_cycle_time - 1e-9) {
+        timed_out = true;
+        spdlog::warn("session {}: cycle {} timed out after {:.0f} s", session + 1, dumps + 1,
+                     sc.max_cycle_time);
+        break;
+      }
+      if (dds::Clock::now() >= next_status) {
+        status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
+        next_status = dds::Clock::now() + status_period;
+      }
+      next += period;
+      const auto wait =
+          std::chrono::duration_cast<std::chrono::milliseconds>(next - dds::Clock::now());
+      if (wait.count() > 0 && wait_for_stop(wait)) break;
+    }
+    if (stop_requested() && dumps < static_cast<std::size_t>(config_.novice_cycles)) break;
+    for (const auto& c : op.cycles()) all.push_back(c);
+    simulated += op.plant().time();
+    time_offset += op.plant().time() + dt;
+    const study::SessionMetrics m = study::session_metrics(all);
+    const double wall = std::chrono::duration<double>(dds::Clock::now() - wall_start).count();
+    auto num = [](double v) { return std::isnan(v) ? std::string(".nan") : fmt::format("{:.3f}", v); };
+    std::string text = "# coteach-sim, operator: novice (docs/deployment.md); totals so far\n";
+    text += "robot_id: " + config_.robot_id + "\n";
+    text += "display: " + config_.novice_display + "\n";
+    text += "sessions: " + std::to_string(session + 1) + "\n";
+    text += "cycles: " + std::to_string(m.cycles) + "\n";
+    text += "cycles_completed: " + std::to_string(m.completed) + "\n";
+    text += "cycle_time_mean: " + num(m.cycle_time) + "  # [s] simulated\n";
+    text += "actions_per_cycle: " + num(m.primitives) + "  # changes of the operator's primitive\n";
+    text += "erroneous_actions_per_cycle: " + num(m.erroneous) + "\n";
+    text += "dump_height_mean: " + num(m.dump_height) + "  # [m] above the truck bed\n";
+    text += "spills: " + std::to_string(m.spills) + "\n";
+    text += "policy_version: " + std::to_string(policy_version) + "\n";
+    text += "instructions: " + std::to_string(instructions) + "\n";
+    text += "instructions_per_second: " + num(static_cast<double>(instructions) / wall) +
+            "  # received, wall clock\n";
+    text += "answered_fraction: " +
+            num(samples ? static_cast<double>(answered) / static_cast<double>(samples) : 0.0) +
+            "  # samples answered before the next one\n";
+    text += "simulated_time: " + num(simulated) + "  # [s]\n";
+    text += "wall_time: " + num(wall) + "  # [s] (speed " + num(config_.speed) + ")\n";
+    write_summary(text);
+    spdlog::info("session {} done: {} of {} cycles completed{}", session + 1, m.completed,
+                 m.cycles, timed_out ? " (timed out)" : "");
   }
 }
 

@@ -41,7 +41,8 @@ struct SimNodeConfig {
   bool loop = false;                  ///< start over after the last demo
   /// Also publish each replayed demo as a recording on rt/coteach/state/demo (lossless).
   bool publish_demos = false;
-  /// "replay" (the demos), "follow" (the instructions) or "joystick" (rt/coteach/joystick)
+  /// "replay" (the demos), "follow" (the instructions), "joystick" (rt/coteach/joystick) or
+  /// "novice" (a simulated novice loading the truck, looking at the instructions)
   std::string operator_mode = "replay";
   std::string pattern = "iso";        ///< control pattern the sticks are read / written in
   /// replay / follow: publish the operator's stick deflections on rt/coteach/joystick
@@ -50,6 +51,13 @@ struct SimNodeConfig {
   int joystick_timeout_ms = 500;
   double follow_duration = 60.0;      ///< [s] follow: episode length, then a new episode
   int start_delay_ms = 0;             ///< [ms] after the task configuration, before samples
+  // novice: the simulated study's novice and plant (docs/study.md) guided live.
+  std::string novice_display = "bars";  ///< what its screen shows: bars, circles or none
+  std::uint64_t novice_seed = 1;      ///< novice profile, behaviour and truck placements
+  int novice_cycles = 3;              ///< truck-loading cycles per session (new placement each)
+  int sessions = 1;                   ///< sessions, then the process exits 0; 0 = run until stopped
+  std::filesystem::path study;        ///< study config (plant and novice ranges); empty = defaults
+  std::filesystem::path summary_file; ///< written atomically after every session; empty = none
   /// Before the first sample, wait until this many readers of the live state (and one of the
   /// task configuration, and of the demo stream when publishing demos) have matched:
   /// best-effort samples sent before matching are lost.
@@ -99,6 +107,9 @@ class SimNode : public app::Application {
   /// The operator's stick deflections (per pattern axis) for the next sample; follow: the
   /// newest instruction, joystick: the newest live joystick sample.
   std::vector<double> operator_deflections(const ControlPattern& pattern);
+  /// novice: sessions of novice_cycles cycles each; returns when done (or stopped).
+  void novice();
+  void write_summary(const std::string& text);
   void publish_joystick(const ControlPattern& pattern, double stamp,
                         const std::vector<double>& deflections);
   void wait_for_readers();

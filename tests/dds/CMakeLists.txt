@@ -84,6 +84,13 @@ add_test(NAME dds.network_leak.pubsub
 add_test(NAME dds.network_leak.bench
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_network_leak.sh
           $<TARGET_FILE:test_bench_services> BenchTest.InstructionsEqualOfflineInstructor)
+# The demo: every service as a process, end to end, inside the same leak detector.
+add_test(NAME dds.network_leak.demo
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_network_leak.sh --command
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/test_demo.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(dds.network_leak.demo PROPERTIES
+  LABELS dds TIMEOUT 300 SKIP_RETURN_CODE 77 WORKING_DIRECTORY ${dds_test_dir}
+  ENVIRONMENT_MODIFICATION "${dds_test_env}")
 set_tests_properties(dds.network_leak.pubsub dds.network_leak.bench PROPERTIES
   LABELS dds TIMEOUT 120 SKIP_RETURN_CODE 77 WORKING_DIRECTORY ${dds_test_dir}
   ENVIRONMENT_MODIFICATION "${dds_test_env}")

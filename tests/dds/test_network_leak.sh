@@ -4,17 +4,22 @@
 # through it. A participant configured correctly (loopback only) sends nothing there; one that
 # fell back to Fast DDS defaults would multicast discovery on it.
 # Usage: test_network_leak.sh TEST_BINARY [GTEST_FILTER]
+#        test_network_leak.sh --command PROGRAM [ARGS...]   (any program, e.g. the demo)
 set -euo pipefail
-binary=$1
-filter=${2:-*}
+if [ "$1" = "--command" ]; then
+  shift
+  mode=command
+else
+  mode=gtest
+fi
 if ! unshare -rn true 2>/dev/null; then
   echo "user + network namespaces unavailable: skipping"
   exit 77
 fi
-exec unshare -rn bash -s "$binary" "$filter" <<'INNER'
+exec unshare -rn bash -s "$mode" "$@" <<'INNER'
 set -euo pipefail
-binary=$1
-filter=$2
+mode=$1
+shift
 ip link set lo up
 ip link add v0 type veth peer name v1
 ip link set v0 addrgenmode none   # no IPv6 link-local address: the kernel itself stays quiet
@@ -28,7 +33,11 @@ tx() {  # transmitted packets of v0 (the line after the "TX:" header of ip -s)
 }
 before=$(tx)
 unset ROS_DISCOVERY_SERVER FASTRTPS_DEFAULT_PROFILES_FILE
-"$binary" --gtest_filter="$filter"
+if [ "$mode" = gtest ]; then
+  "$1" --gtest_filter="${2:-*}"
+else
+  "$@"
+fi
 after=$(tx)
 echo "packets sent on the non-loopback interface: $((after - before))"
 test "$after" -eq "$before"

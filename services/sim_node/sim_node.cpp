@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "coteach/app/demo_stream.hpp"
+#include "coteach/app/wire.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/atomic_file.hpp"
@@ -87,24 +89,7 @@ SimNodeConfig load_sim_node_config(const app::LaunchOptions& options) {
 
 msg::RobotState make_state(const std::string& robot_id, const Demonstration& demo, std::size_t i,
                            double time_offset, std::uint64_t sequence) {
-  const auto r = static_cast<Eigen::Index>(i);
-  msg::RobotState s;
-  s.robot_id(robot_id);
-  s.stamp(time_offset + demo.time[i]);
-  s.sequence_number(sequence);
-  std::vector<double> q(static_cast<std::size_t>(demo.position.cols()));
-  std::vector<double> v(q.size());
-  for (std::size_t j = 0; j < q.size(); ++j) {
-    q[j] = demo.position(r, static_cast<Eigen::Index>(j));
-    v[j] = demo.velocity(r, static_cast<Eigen::Index>(j));
-  }
-  s.position(std::move(q));
-  s.velocity(std::move(v));
-  s.pose().x(demo.pose(r, 0));
-  s.pose().y(demo.pose(r, 1));
-  s.pose().z(demo.pose(r, 2));
-  s.pose().pitch(demo.pose(r, 3));
-  return s;
+  return app::state_message(robot_id, demo, i, time_offset, sequence);
 }
 
 SimNode::SimNode(SimNodeConfig config) : config_(std::move(config)) {
@@ -243,14 +228,7 @@ void SimNode::publish_task(const Demonstration& demo) {
   t.robot_id(config_.robot_id);
   t.stamp(app::wall_time());
   t.revision(++revision_);
-  std::vector<msg::TaskObject> objects;
-  for (const auto& o : demo.objects) {
-    msg::TaskObject m;
-    m.name(o.name);
-    m.position({o.position.x(), o.position.y(), o.position.z()});
-    objects.push_back(std::move(m));
-  }
-  t.objects(std::move(objects));
+  t.objects(app::objects_message(demo.objects));
   if (task_out_->write(t) != ReturnCode_t::RETCODE_OK) {
     spdlog::warn("task configuration revision {} not accepted by DDS", revision_);
   }
@@ -269,16 +247,7 @@ void SimNode::publish_demo_event(msg::DemoEventKind kind, const std::string& dem
   e.kind(kind);
   e.sample_count(count);
   if (state != nullptr) e.state(*state);
-  if (kind == msg::DEMO_BEGIN) {
-    std::vector<msg::TaskObject> objects;
-    for (const auto& o : demo.objects) {
-      msg::TaskObject m;
-      m.name(o.name);
-      m.position({o.position.x(), o.position.y(), o.position.z()});
-      objects.push_back(std::move(m));
-    }
-    e.objects(std::move(objects));
-  }
+  if (kind == msg::DEMO_BEGIN) e.objects(app::objects_message(demo.objects));
   // Lossless: retry while the reader's history is full rather than drop the sample.
   if (!demo_out_->write_reliably(e, 5000ms)) {
     ++counters_["demo_events_failed"];

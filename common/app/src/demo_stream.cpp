@@ -1,5 +1,7 @@
 #include "coteach/app/demo_stream.hpp"
 
+#include "coteach/app/wire.hpp"
+
 namespace coteach::app {
 
 std::string safe_file_stem(const std::string& id) {
@@ -70,10 +72,7 @@ std::vector<AssembledDemo> DemoAssembler::feed(const msg::DemoEvent& e) {
       {
         Open o;
         o.demo_id = e.demo_id();
-        for (const auto& obj : e.objects()) {
-          o.objects.push_back({obj.name(), Eigen::Vector3d(obj.position()[0], obj.position()[1],
-                                                           obj.position()[2])});
-        }
+        o.objects = objects_from_message(e.objects());
         open_[key] = std::move(o);
       }
       break;
@@ -126,14 +125,7 @@ std::vector<msg::DemoEvent> demo_events(const std::string& dataset, const std::s
   e.demo_id(demo_id);
   e.kind(msg::DEMO_BEGIN);
   e.sample_count(0);
-  std::vector<msg::TaskObject> objects;
-  for (const TaskObject& o : demo.objects) {
-    msg::TaskObject m;
-    m.name(o.name);
-    m.position({o.position[0], o.position[1], o.position[2]});
-    objects.push_back(std::move(m));
-  }
-  e.objects(std::move(objects));
+  e.objects(objects_message(demo.objects));
   out.push_back(e);
   e.objects({});
   e.kind(msg::DEMO_SAMPLE);

@@ -138,24 +138,32 @@ TEST_F(PipelineTest, SegmenterKilledMidDatasetGivesTheSamePolicy) {
   const std::string want = offline_policy(dir_ / "data" / "manifest.yaml", "offline");
   std::size_t total = 0;
   for (const auto& d : io::load_dataset(dir_ / "data" / "manifest.yaml").demos) total += d.size();
-  dds::Reader<msg::DemoEventPubSubType> stream(*participant_, dds::topics::kDatasetDemo,
-                                               dds::qos::lossless_reader(), 400000);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
+                                                   dds::qos::latest_reader(), 1024);
   // ~2.5 s of streaming, so the kill lands in the middle.
   launch(kIngestExe, write_config("ingest", "dataset_dir: data\npublish_rate: " +
                                                 std::to_string(total / 2.5) + "\n"),
          "ingest");
   auto* segmenter = &launch_segmenter();
   launch_trainer();
-  std::size_t seen = 0;
-  const auto until = Clock::now() + 30s;
-  while (seen < total * 2 / 5 && Clock::now() < until) {
-    if (auto e = stream.take(100ms); e && e->kind() == msg::DEMO_SAMPLE) ++seen;
-  }
-  ASSERT_GE(seen, total * 2 / 5) << logs();
+  // The segmenter's own count (status every 100 ms): kill once it holds a quarter of the samples.
+  std::uint64_t seen = 0;
+  const auto mid = wait_status(
+      status, "segmenter",
+      [&](const msg::ServiceStatus& s) {
+        for (const auto& c : s.counters()) {
+          if (c.name() == "samples_received") seen = c.value();
+        }
+        return seen >= total / 4;
+      },
+      30s);
+  ASSERT_TRUE(mid.has_value()) << logs();
+  ASSERT_LT(seen, total) << "the segmenter already had every sample: not mid-dataset";
   ASSERT_TRUE(segmenter->running());
   ::kill(segmenter->pid(), SIGKILL);
   ASSERT_EQ(segmenter->wait_exit(5s), std::optional<int>(128 + SIGKILL));
-  std::printf("segmenter killed after %zu of %zu samples\n", seen, total);
+  std::printf("segmenter killed after %llu of %zu samples\n",
+              static_cast<unsigned long long>(seen), total);
   EXPECT_TRUE(app::scan_store(dir_ / "store").empty());
   launch_segmenter();
   const auto got = wait_store(1, 60s);

@@ -5,7 +5,8 @@ log_level: info                # trace, debug, info, warn, error, critical, off
 network:
   domain: 0                    # DDS domain id (0..232)
   mode: loopback               # loopback (default: never leaves 127.0.0.1) or site
-  shm: true                    # also use shared memory between processes of this host
+  shm: false                   # also use shared memory between processes of this host (see
+                               # docs/deployment.md, "Shared memory", before turning it on)
 robot: ../robots/excavator.yaml  # the robot every policy must have been trained for
 pattern: iso                   # control pattern for the stick commands (iso, sae)
 model_store: /var/lib/coteach/models  # newest valid version served when none arrives over DDS

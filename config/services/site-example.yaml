@@ -7,6 +7,6 @@ network:
   interfaces: [10.20.0.15]     # this machine's address on the robot network only
   initial_peers: []            # unicast peers, e.g. [10.20.0.11, 10.20.0.12]
   discovery_server: 10.20.0.2:11811   # fast-discovery-server -i 0 -l 10.20.0.2 -p 11811
-  shm: true
+  shm: false
 robot: ../robots/excavator.yaml
 model_store: /var/lib/coteach/models

@@ -14,7 +14,7 @@ TEST(AppConfig, EmptyMeansLoopbackDefaults) {
   EXPECT_EQ(common.name, "svc");
   EXPECT_EQ(common.network.mode, dds::NetworkMode::kLoopback);
   EXPECT_EQ(common.network.domain, 0);
-  EXPECT_TRUE(common.network.shm);
+  EXPECT_FALSE(common.network.shm);  // UDP on 127.0.0.1 only: survives kill -9 of a peer
 }
 
 TEST(AppConfig, ReadsTypedValuesAndNetwork) {

@@ -20,7 +20,11 @@ struct NetworkConfig {
   std::vector<std::string> initial_peers;
   /// Site mode: "IP:PORT" of a Fast DDS discovery server (empty = no server).
   std::string discovery_server;
-  bool shm = true;                         ///< also use the shared-memory transport
+  /// Also use the shared-memory transport between processes of one host. Off by default: a
+  /// process killed with kill -9 leaves its shared-memory port behind, and the others keep
+  /// writing into it when a restarted process takes the same participant id, so the restarted
+  /// one is not heard (docs/deployment.md, "Shared memory").
+  bool shm = false;
 };
 
 /// Throws std::invalid_argument naming the field when the settings are inconsistent (a bad

@@ -84,7 +84,7 @@ IngestNode::IngestNode(IngestConfig config)
   dataset_out_ = std::make_unique<dds::Writer<msg::DatasetAnnouncementPubSubType>>(
       p, dds::topics::kDataset, dds::qos::latest_writer());
   demo_out_ = std::make_unique<dds::Writer<msg::DemoEventPubSubType>>(
-      p, dds::topics::kDatasetDemo, dds::qos::lossless_writer(5000ms));
+      p, dds::topics::kDatasetDemo, dds::qos::lossless_writer(200ms));
   status_ = std::make_unique<app::StatusReporter>(p, config_.common.name);
   auto notify = [this] { wakeup_.notify(); };
   if (recording_in_) recording_in_->set_notify(notify);
@@ -239,10 +239,10 @@ void IngestNode::serve_some() {
         if (rate_credit_ < 1.0) return;
         rate_credit_ -= 1.0;
       }
-      if (!demo_out_->write_reliably(in_flight_[in_flight_next_], 10s)) {
-        last_error_ = "demo '" + demo.name + "' not accepted by DDS; sending it again";
-        spdlog::error("{}", last_error_);
-        in_flight_next_ = 0;
+      // Bounded blocking, so a stop request is honoured while a reader lags (or died and is
+      // still matched until its lease expires); the same sample is written again next time.
+      if (demo_out_->write(in_flight_[in_flight_next_]) != ReturnCode_t::RETCODE_OK) {
+        ++counters_["writes_blocked"];
         return;
       }
       ++in_flight_next_;

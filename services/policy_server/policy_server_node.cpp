@@ -109,7 +109,7 @@ PolicyServerNode::PolicyServerNode(PolicyServerConfig config)
       p, dds::topics::kInstruction, dds::qos::event_writer(32));
   status_ = std::make_unique<app::StatusReporter>(p, config_.common.name);
   auto notify = [this] { wakeup_.notify(); };
-  state_in_->set_notify(notify);
+  state_in_->set_notify([this] { on_live_state(); });
   task_in_->set_notify(notify);
   policy_in_->set_notify(notify);
   command_in_->set_notify(notify);
@@ -142,19 +142,31 @@ void PolicyServerNode::note_error(const std::string& message) {
 
 void PolicyServerNode::run() {
   publish_status(msg::SERVICE_STARTING);
-  // A policy from DDS (durable, so a running trainer's latest reaches us) wins; the store is the
-  // fallback when none has arrived shortly after matching.
-  const auto store_after = dds::Clock::now() + 1500ms;
-  bool store_checked = config_.model_store.empty();
-  auto next_status = dds::Clock::now();
-  publish_status(msg::SERVICE_RUNNING);
+  {
+    std::lock_guard lock(node_mutex_);
+    // A policy from DDS (durable, so a running trainer's latest reaches us) wins; the store is
+    // the fallback when none has arrived shortly after matching.
+    store_after_ = dds::Clock::now() + 1500ms;
+    store_checked_ = config_.model_store.empty();
+    next_status_ = dds::Clock::now();
+    publish_status(msg::SERVICE_RUNNING);
+    serving_ = true;
+  }
   while (!stop_requested()) {
     wakeup_.wait(100ms);
     if (stop_requested()) break;
-    while (auto c = command_in_->try_take()) handle_command(*c);
-    while (auto m = policy_in_->try_take()) handle_policy(*m);
-    if (!store_checked && (policies_.active() != nullptr || dds::Clock::now() >= store_after)) {
-      store_checked = true;
+    std::lock_guard lock(node_mutex_);
+    while (auto c = command_in_->try_take()) {
+      ++commands_taken_;
+      handle_command(*c);
+    }
+    while (auto m = policy_in_->try_take()) {
+      ++policies_taken_;
+      handle_policy(*m);
+    }
+    if (!store_checked_ &&
+        (policies_.active() != nullptr || dds::Clock::now() >= store_after_)) {
+      store_checked_ = true;
       if (policies_.active() == nullptr) {
         for (const auto& message : load_newest_from_store(policies_, config_.model_store)) {
           spdlog::info("model store: {}", message);
@@ -164,18 +176,47 @@ void PolicyServerNode::run() {
         }
       }
     }
-    while (auto t = task_in_->try_take()) handle_task(*t);
-    while (auto d = state_in_->take_deadline_missed()) handle_deadline(*d);
-    while (auto s = state_in_->try_take()) handle_state(*s);
-    const PolicyVersion* active = policies_.active();
-    const bool version_changed = (active ? active->version : 0) != reported_version_;
-    if (version_changed || last_error_ != reported_error_ || dds::Clock::now() >= next_status) {
-      publish_status(last_error_.empty() ? msg::SERVICE_RUNNING : msg::SERVICE_DEGRADED);
-      next_status = dds::Clock::now() + std::chrono::milliseconds(config_.status_period_ms);
-    }
+    serve_live_locked();
   }
+  std::lock_guard lock(node_mutex_);
+  serving_ = false;
   publish_status(msg::SERVICE_STOPPING);
   status_->flush(200ms);
+}
+
+void PolicyServerNode::serve_live_locked() {
+  while (auto t = task_in_->try_take()) handle_task(*t);
+  while (auto d = state_in_->take_deadline_missed()) handle_deadline(*d);
+  while (auto s = state_in_->try_take()) handle_state(*s);
+  const PolicyVersion* active = policies_.active();
+  const bool version_changed = (active ? active->version : 0) != reported_version_;
+  if (version_changed || last_error_ != reported_error_ || dds::Clock::now() >= next_status_) {
+    publish_status(last_error_.empty() ? msg::SERVICE_RUNNING : msg::SERVICE_DEGRADED);
+    next_status_ = dds::Clock::now() + std::chrono::milliseconds(config_.status_period_ms);
+  }
+}
+
+bool PolicyServerNode::control_pending() const {
+  auto pending = [](const auto& reader, std::uint64_t taken) {
+    const dds::ReaderCounters c = reader.counters();
+    return c.received - c.dropped > taken;
+  };
+  return pending(*command_in_, commands_taken_) || pending(*policy_in_, policies_taken_);
+}
+
+void PolicyServerNode::on_live_state() {
+  // Answered right here, on the DDS thread that delivered the sample, when the run thread is
+  // idle: handing each sample over to it cost a thread wake-up (about 0.1 ms on 2 vCPUs, see
+  // docs/performance.md). Anything that must be applied before the state (a command, a policy,
+  // the start-up store check) or a busy run thread sends the sample the usual way.
+  std::unique_lock lock(node_mutex_, std::try_to_lock);
+  if (!lock.owns_lock() || !serving_ || !store_checked_ || stop_requested() ||
+      control_pending()) {
+    if (lock.owns_lock()) lock.unlock();
+    wakeup_.notify();
+    return;
+  }
+  serve_live_locked();
 }
 
 void PolicyServerNode::handle_policy(const msg::PolicyModel& m) {

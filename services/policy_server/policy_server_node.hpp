@@ -2,13 +2,17 @@
 // Policy server: live robot state + task configuration + policy model in, one instruction per
 // live sample out. The inference is coteach::Instructor, the same code as `coteach instruct`.
 //
-// Threading: DDS listener threads only copy samples into the readers' bounded queues and raise
-// wakeup_; everything else (policy switch, Instructors, writes) runs on the thread of run().
+// Threading: DDS listener threads copy samples into the readers' bounded queues and raise
+// wakeup_; the policy switch, commands and the model store run on the thread of run(). Live
+// states (and the heartbeat after them) are answered on the DDS thread that delivered them when
+// the run thread is idle and no command or policy waits (one thread wake-up less per sample),
+// else on the run thread. node_mutex_ serialises the two: every handler runs with it held.
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -64,6 +68,9 @@ class PolicyServerNode : public app::Application {
   };
 
   void on_stop() override { wakeup_.notify(); }
+  void on_live_state();        // the state reader's notify (DDS thread)
+  void serve_live_locked();    // tasks, deadlines, states, heartbeat
+  bool control_pending() const;  // a command or policy is queued and not yet taken
   bool serves(const std::string& robot_id) const;
   void handle_policy(const msg::PolicyModel& m);
   void handle_command(const msg::PolicyCommand& c);
@@ -83,7 +90,16 @@ class PolicyServerNode : public app::Application {
   std::uint64_t reported_version_ = 0;  // in the last status: a change is published at once
   std::string reported_error_;
   std::map<std::string, std::uint64_t> counters_;
+  std::uint64_t commands_taken_ = 0;
+  std::uint64_t policies_taken_ = 0;
+  dds::Clock::time_point store_after_{};  // the store is scanned then if no policy arrived
+  bool store_checked_ = false;
+  dds::Clock::time_point next_status_{};
+  bool serving_ = false;  // run() is in its loop: live states may be answered on DDS threads
 
+  // Guards every member above and the handlers; before the DDS entities so that it outlives
+  // their callbacks.
+  std::mutex node_mutex_;
   // DDS entities: participant first, so that it is destroyed last.
   dds::Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;

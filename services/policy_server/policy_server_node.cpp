@@ -113,12 +113,19 @@ PolicyServerNode::PolicyServerNode(PolicyServerConfig config)
   task_in_->set_notify(notify);
   policy_in_->set_notify(notify);
   command_in_->set_notify(notify);
+  validator_ = std::thread([this] { validate_loop(); });
   spdlog::info("policy server '{}' on domain {} ({}), robot '{}', pattern {}",
                config_.common.name, config_.common.network.domain,
                dds::to_string(config_.common.network.mode), robot_.name, config_.pattern);
 }
 
 PolicyServerNode::~PolicyServerNode() {
+  {
+    std::lock_guard lock(validate_mutex_);
+    validator_stop_ = true;
+  }
+  validate_cv_.notify_all();
+  if (validator_.joinable()) validator_.join();
   // Readers and writers before the participant.
   state_in_.reset();
   task_in_.reset();
@@ -156,13 +163,16 @@ void PolicyServerNode::run() {
     wakeup_.wait(100ms);
     if (stop_requested()) break;
     std::lock_guard lock(node_mutex_);
-    while (auto c = command_in_->try_take()) {
-      ++commands_taken_;
-      handle_command(*c);
-    }
     while (auto m = policy_in_->try_take()) {
       ++policies_taken_;
       handle_policy(*m);
+    }
+    install_validated();
+    while (validations_in_flight_ == 0) {
+      auto c = command_in_->try_take();
+      if (!c) break;
+      ++commands_taken_;
+      handle_command(*c);
     }
     if (!store_checked_ &&
         (policies_.active() != nullptr || dds::Clock::now() >= store_after_)) {
@@ -201,7 +211,14 @@ bool PolicyServerNode::control_pending() const {
     const dds::ReaderCounters c = reader.counters();
     return c.received - c.dropped > taken;
   };
-  return pending(*command_in_, commands_taken_) || pending(*policy_in_, policies_taken_);
+  bool ready = false;
+  {
+    std::lock_guard lock(validate_mutex_);
+    ready = !validated_.empty();
+  }
+  // A command waiting behind a validation must not hold up live samples.
+  return (pending(*command_in_, commands_taken_) && validations_in_flight_ == 0) ||
+         pending(*policy_in_, policies_taken_) || ready;
 }
 
 void PolicyServerNode::on_live_state() {
@@ -225,13 +242,51 @@ void PolicyServerNode::handle_policy(const msg::PolicyModel& m) {
     spdlog::debug("ignoring policy version {} for robot '{}'", m.version(), m.robot_name());
     return;
   }
-  const SwitchResult r =
-      policies_.offer(m.version(), m.text(), "dds:" + m.producer(), m.content_hash());
-  if (r.ok) {
-    spdlog::info("{}", r.message);
-  } else {
-    ++counters_["policies_rejected"];
-    note_error(r.message);
+  ++validations_in_flight_;
+  {
+    std::lock_guard lock(validate_mutex_);
+    to_validate_.push_back(m);
+  }
+  validate_cv_.notify_one();
+}
+
+void PolicyServerNode::validate_loop() {
+  for (;;) {
+    msg::PolicyModel m;
+    {
+      std::unique_lock lock(validate_mutex_);
+      validate_cv_.wait(lock, [&] { return validator_stop_ || !to_validate_.empty(); });
+      if (validator_stop_) return;
+      m = std::move(to_validate_.front());
+      to_validate_.pop_front();
+    }
+    ValidatedVersion v =
+        policies_.validate(m.version(), m.text(), "dds:" + m.producer(), m.content_hash());
+    {
+      std::lock_guard lock(validate_mutex_);
+      validated_.push_back(std::move(v));
+    }
+    wakeup_.notify();
+  }
+}
+
+void PolicyServerNode::install_validated() {
+  for (;;) {
+    ValidatedVersion v;
+    {
+      std::lock_guard lock(validate_mutex_);
+      if (validated_.empty()) return;
+      v = std::move(validated_.front());
+      validated_.pop_front();
+    }
+    --validations_in_flight_;
+    const SwitchResult r = policies_.install(std::move(v));
+    if (r.ok) {
+      spdlog::info("{}", r.message);
+    } else {
+      ++counters_["policies_rejected"];
+      note_error(r.message);
+    }
   }
 }
 

@@ -7,7 +7,14 @@
 // states (and the heartbeat after them) are answered on the DDS thread that delivered them when
 // the run thread is idle and no command or policy waits (one thread wake-up less per sample),
 // else on the run thread. node_mutex_ serialises the two: every handler runs with it held.
+// Offered policies are validated (parsed: tens of ms) on a validator thread of their own, so
+// live samples keep being answered meanwhile; the validated version is installed by the run
+// thread between two samples. Commands wait until no validation is in flight, so they apply to
+// the versions offered before them.
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <thread>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -72,7 +79,9 @@ class PolicyServerNode : public app::Application {
   void serve_live_locked();    // tasks, deadlines, states, heartbeat
   bool control_pending() const;  // a command or policy is queued and not yet taken
   bool serves(const std::string& robot_id) const;
-  void handle_policy(const msg::PolicyModel& m);
+  void handle_policy(const msg::PolicyModel& m);  // queues it for the validator
+  void install_validated();                        // run thread, node_mutex_ held
+  void validate_loop();                            // the validator thread
   void handle_command(const msg::PolicyCommand& c);
   void handle_task(const msg::TaskConfig& t);
   void handle_state(const msg::RobotState& s);
@@ -100,6 +109,14 @@ class PolicyServerNode : public app::Application {
   // Guards every member above and the handlers; before the DDS entities so that it outlives
   // their callbacks.
   std::mutex node_mutex_;
+
+  mutable std::mutex validate_mutex_;    // guards the two queues and validator_stop_
+  std::condition_variable validate_cv_;
+  std::deque<msg::PolicyModel> to_validate_;
+  std::deque<ValidatedVersion> validated_;
+  bool validator_stop_ = false;
+  std::size_t validations_in_flight_ = 0;  // queued, parsing or not yet installed (node_mutex_)
+  std::thread validator_;
   // DDS entities: participant first, so that it is destroyed last.
   dds::Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;

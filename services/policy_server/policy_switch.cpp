@@ -47,24 +47,32 @@ void PolicySwitch::trim() {
   }
 }
 
-SwitchResult PolicySwitch::offer(std::uint64_t version, const std::string& text,
-                                 const std::string& source, const std::string& expected_hash) {
+ValidatedVersion PolicySwitch::validate(std::uint64_t version, const std::string& text,
+                                        const std::string& source,
+                                        const std::string& expected_hash) const {
   const std::string what = "version " + std::to_string(version) + " from " + source;
-  if (version == 0) return {false, false, what + " rejected: version must be >= 1"};
+  if (version == 0) return {false, what + " rejected: version must be >= 1", {}};
   std::shared_ptr<const InstructionPolicy> policy;
   try {
     policy = std::make_shared<const InstructionPolicy>(io::parse_policy(text, source, &robot_));
-  } catch (const io::InputError& e) {
-    return {false, false, what + " rejected: " + e.what()};
   } catch (const std::exception& e) {
-    return {false, false, what + " rejected: " + e.what()};
+    return {false, what + " rejected: " + e.what(), {}};
   }
   const std::string hash = hash_of_text(text);
   if (!expected_hash.empty() && expected_hash != hash) {
-    return {false, false,
+    return {false,
             what + " rejected: announced hash " + short_hash(expected_hash) +
-                " differs from the content's " + short_hash(hash)};
+                " differs from the content's " + short_hash(hash),
+            {}};
   }
+  return {true, what, PolicyVersion{version, hash, source, std::move(policy)}};
+}
+
+SwitchResult PolicySwitch::install(ValidatedVersion validated) {
+  if (!validated.ok) return {false, false, validated.message};
+  const std::string& what = validated.message;
+  const std::uint64_t version = validated.version.version;
+  const std::string hash = validated.version.content_hash;
   if (auto it = kept_.find(version); it != kept_.end()) {
     if (it->second.content_hash != hash) {
       return {false, false,
@@ -73,7 +81,7 @@ SwitchResult PolicySwitch::offer(std::uint64_t version, const std::string& text,
     }
     return {true, false, what + " already known"};
   }
-  kept_[version] = PolicyVersion{version, hash, source, std::move(policy)};
+  kept_[version] = std::move(validated.version);
   std::string message = what + " (" + short_hash(hash) + ") accepted";
   bool activated = false;
   if (pinned_) {
@@ -87,6 +95,11 @@ SwitchResult PolicySwitch::offer(std::uint64_t version, const std::string& text,
   }
   trim();
   return {true, activated, message};
+}
+
+SwitchResult PolicySwitch::offer(std::uint64_t version, const std::string& text,
+                                 const std::string& source, const std::string& expected_hash) {
+  return install(validate(version, text, source, expected_hash));
 }
 
 SwitchResult PolicySwitch::pin(std::uint64_t version) {

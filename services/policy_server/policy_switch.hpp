@@ -1,6 +1,7 @@
 #pragma once
 // Which policy version the policy server serves: validation of offered versions, hot swap, pin,
-// unpin, rollback, and the model store on disk. Pure C++ (no DDS); one thread (the server's).
+// unpin, rollback, and the model store on disk. Pure C++ (no DDS); one thread (the server's),
+// except validate(), which is const and may run on another thread.
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -30,6 +31,13 @@ struct SwitchResult {
   std::string message;     ///< human-readable reason, always set
 };
 
+/// An offered version after validation (the expensive part of an offer: parsing the text).
+struct ValidatedVersion {
+  bool ok = false;
+  std::string message;   ///< why rejected (ok = false) or "version N from S"
+  PolicyVersion version; ///< ok: the parsed policy
+};
+
 using app::scan_store;
 using app::store_file_name;
 using app::StoreEntry;
@@ -47,6 +55,13 @@ class PolicySwitch {
   /// Offering a known version with the same content again is accepted and changes nothing.
   SwitchResult offer(std::uint64_t version, const std::string& text, const std::string& source,
                      const std::string& expected_hash = "");
+
+  /// The two halves of offer(): validate() parses and checks the text (tens of ms for a
+  /// 100 KB policy; reads only the robot, so any thread may call it while another uses the
+  /// switch), install() does the rest (known-version check, activation; microseconds).
+  ValidatedVersion validate(std::uint64_t version, const std::string& text,
+                            const std::string& source, const std::string& expected_hash) const;
+  SwitchResult install(ValidatedVersion validated);
 
   /// Serves `version` (which must be kept) and ignores newer offers until unpin().
   SwitchResult pin(std::uint64_t version);

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <unistd.h>
 
 #include "coteach/io/atomic_file.hpp"
@@ -33,6 +34,31 @@ RobotModel* PolicySwitchTest::robot_ = nullptr;
 test::TrainedPolicy* PolicySwitchTest::a_ = nullptr;
 test::TrainedPolicy* PolicySwitchTest::b_ = nullptr;
 test::TrainedPolicy* PolicySwitchTest::c_ = nullptr;
+
+// What the server does: validate on another thread while the switch keeps serving, install
+// between two samples. The active version changes only at install().
+TEST_F(PolicySwitchTest, ValidationOffTheServingThreadThenInstall) {
+  PolicySwitch s(*robot_);
+  ASSERT_TRUE(s.offer(1, a_->text, "t").activated);
+  auto pending = std::async(std::launch::async, [&] { return s.validate(2, b_->text, "t", ""); });
+  auto bad = std::async(std::launch::async,
+                        [&] { return s.validate(3, a_->text.substr(0, 500), "t", ""); });
+  ValidatedVersion v2 = pending.get();
+  ValidatedVersion v3 = bad.get();
+  EXPECT_EQ(s.active()->version, 1u);  // validation alone swaps nothing
+  ASSERT_TRUE(v2.ok) << v2.message;
+  EXPECT_FALSE(v3.ok);
+  const SwitchResult r3 = s.install(std::move(v3));
+  EXPECT_FALSE(r3.ok);
+  EXPECT_NE(r3.message.find("version 3"), std::string::npos) << r3.message;
+  EXPECT_TRUE(s.install(std::move(v2)).activated);
+  EXPECT_EQ(s.active()->version, 2u);
+  // A version validated before another with the same number was installed is still refused.
+  ValidatedVersion again = s.validate(2, c_->text, "t", "");
+  ASSERT_TRUE(again.ok);
+  EXPECT_FALSE(s.install(std::move(again)).ok);
+  EXPECT_EQ(s.active()->policy->subgoal_count(), b_->policy.subgoal_count());
+}
 
 TEST_F(PolicySwitchTest, NewerValidVersionBecomesActive) {
   PolicySwitch s(*robot_);

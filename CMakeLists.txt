@@ -42,6 +42,22 @@ add_subdirectory(services/display)
 add_subdirectory(services/ingest)
 add_subdirectory(services/segmenter)
 
+# For tests and benches that launch the real binaries as processes: their paths as
+# COTEACH_*_EXE definitions (and COTEACH_SOURCE_DIR), and a build dependency on them.
+function(coteach_uses_service_binaries target)
+  target_compile_definitions(${target} PRIVATE
+    COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    COTEACH_CLI_EXE="$<TARGET_FILE:coteach>"
+    COTEACH_POLICY_SERVER_EXE="$<TARGET_FILE:coteach-policy-server>"
+    COTEACH_SIM_EXE="$<TARGET_FILE:coteach-sim>"
+    COTEACH_TRAINER_EXE="$<TARGET_FILE:coteach-trainer>"
+    COTEACH_DISPLAY_EXE="$<TARGET_FILE:coteach-display>"
+    COTEACH_INGEST_EXE="$<TARGET_FILE:coteach-ingest>"
+    COTEACH_SEGMENTER_EXE="$<TARGET_FILE:coteach-segmenter>")
+  add_dependencies(${target} coteach coteach-policy-server coteach-sim coteach-trainer
+    coteach-display coteach-ingest coteach-segmenter)
+endfunction()
+
 if(COTEACH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

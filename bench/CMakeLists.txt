@@ -13,16 +13,8 @@ endif()
 if(TARGET bench_dds)
   target_link_libraries(bench_dds PRIVATE coteach_policy_server coteach_sim
     nlohmann_json::nlohmann_json CLI11::CLI11)
-  target_compile_definitions(bench_dds PRIVATE
-    COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    COTEACH_POLICY_SERVER_EXE="$<TARGET_FILE:coteach-policy-server>"
-    COTEACH_SIM_EXE="$<TARGET_FILE:coteach-sim>"
-    COTEACH_TRAINER_EXE="$<TARGET_FILE:coteach-trainer>"
-    COTEACH_DISPLAY_EXE="$<TARGET_FILE:coteach-display>"
-    COTEACH_INGEST_EXE="$<TARGET_FILE:coteach-ingest>"
-    COTEACH_SEGMENTER_EXE="$<TARGET_FILE:coteach-segmenter>")
-  add_dependencies(bench_dds coteach-policy-server coteach-sim coteach-trainer coteach-display
-    coteach-ingest coteach-segmenter)
+  target_include_directories(bench_dds PRIVATE ${PROJECT_SOURCE_DIR}/tests/dds)  # ChildProcess
+  coteach_uses_service_binaries(bench_dds)
   if(COTEACH_BUILD_TESTS)
     # Smoke run so the bench does not rot: fails on loss or a service that does not start,
     # never on timing. Domains 210-212 (tests/dds/test_dds_util.hpp: 210-219 performance bench).

@@ -46,6 +46,8 @@
 
 #include "coteach/core/inference.hpp"
 #include "coteach/core/policy.hpp"
+#include "child_process.hpp"
+#include "coteach/app/demo_stream.hpp"
 #include "coteach/dds/endpoints.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
@@ -137,78 +139,19 @@ std::string tail_lines(const fs::path& p, std::size_t n) {
 // ---------------------------------------------------------------------------------------------
 // Child processes
 
-/// A binary run as a child process, stdout and stderr to a log file. It receives SIGTERM when
-/// this process dies (PR_SET_PDEATHSIG), so an interrupted bench leaves nothing running.
-class Child {
+/// A service binary as a child process (tests/dds/child_process.hpp: SIGTERM when this process
+/// dies, bounded waits), with a name and its log file.
+class Child : public test::ChildProcess {
  public:
   Child(std::string name, const std::string& exe, const std::vector<std::string>& args,
         fs::path log)
-      : name_(std::move(name)), log_(std::move(log)) {
-    const pid_t parent = ::getpid();
-    pid_ = ::fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed for " + name_);
-    if (pid_ == 0) {
-      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-      if (::getppid() != parent) ::_exit(126);
-      sigset_t none;
-      sigemptyset(&none);
-      ::sigprocmask(SIG_SETMASK, &none, nullptr);
-      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-      if (fd >= 0) {
-        ::dup2(fd, 1);
-        ::dup2(fd, 2);
-        ::close(fd);
-      }
-      std::vector<char*> argv;
-      argv.push_back(const_cast<char*>(exe.c_str()));
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      ::execv(exe.c_str(), argv.data());
-      ::_exit(127);
-    }
-  }
-  ~Child() { terminate(3s); }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
-  bool running() {
-    if (status_) return false;
-    int st = 0;
-    if (::waitpid(pid_, &st, WNOHANG) == pid_) status_ = st;
-    return !status_;
-  }
-
-  /// WEXITSTATUS, or 128 + signal number.
-  std::optional<int> exit_code() {
-    if (running()) return std::nullopt;
-    return WIFEXITED(*status_) ? WEXITSTATUS(*status_) : 128 + WTERMSIG(*status_);
-  }
-
-  /// SIGTERM, then SIGKILL after timeout; returns the exit code.
-  std::optional<int> terminate(std::chrono::milliseconds timeout) {
-    if (pid_ <= 0) return std::nullopt;
-    if (running()) {
-      ::kill(pid_, SIGTERM);
-      const auto until = Clock::now() + timeout;
-      while (running() && Clock::now() < until) std::this_thread::sleep_for(5ms);
-      if (running()) {
-        ::kill(pid_, SIGKILL);
-        int st = 0;
-        if (::waitpid(pid_, &st, 0) == pid_) status_ = st;
-      }
-    }
-    return exit_code();
-  }
-
-  pid_t pid() const { return pid_; }
+      : ChildProcess(exe, args, log.string()), name_(std::move(name)), log_(std::move(log)) {}
   const std::string& name() const { return name_; }
   const fs::path& log() const { return log_; }
 
  private:
   std::string name_;
   fs::path log_;
-  pid_t pid_ = -1;
-  std::optional<int> status_;
 };
 
 struct Memory {
@@ -521,22 +464,7 @@ struct Workload {
 };
 
 msg::RobotState make_state(const Demonstration& demo, std::size_t i) {
-  const auto r = static_cast<Eigen::Index>(i);
-  msg::RobotState s;
-  s.robot_id(kRobotId);
-  std::vector<double> q(static_cast<std::size_t>(demo.position.cols()));
-  std::vector<double> v(q.size());
-  for (std::size_t j = 0; j < q.size(); ++j) {
-    q[j] = demo.position(r, static_cast<Eigen::Index>(j));
-    v[j] = demo.velocity(r, static_cast<Eigen::Index>(j));
-  }
-  s.position(std::move(q));
-  s.velocity(std::move(v));
-  s.pose().x(demo.pose(r, 0));
-  s.pose().y(demo.pose(r, 1));
-  s.pose().z(demo.pose(r, 2));
-  s.pose().pitch(demo.pose(r, 3));
-  return s;
+  return app::state_message(kRobotId, demo, i, 0.0, 0);
 }
 
 msg::PolicyModel policy_message(const Workload& w, std::uint64_t version) {

@@ -29,16 +29,7 @@ gtest_discover_tests(test_policy_switch WORKING_DIRECTORY ${dds_test_dir} DISCOV
 add_executable(test_bench_services test_bench_services.cpp)
 target_link_libraries(test_bench_services PRIVATE coteach_policy_server coteach_sim_node coteach_sim
   nlohmann_json::nlohmann_json GTest::gtest_main)
-target_compile_definitions(test_bench_services PRIVATE
-  COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  COTEACH_POLICY_SERVER_EXE="$<TARGET_FILE:coteach-policy-server>"
-  COTEACH_SIM_EXE="$<TARGET_FILE:coteach-sim>"
-  COTEACH_TRAINER_EXE="$<TARGET_FILE:coteach-trainer>"
-  COTEACH_DISPLAY_EXE="$<TARGET_FILE:coteach-display>"
-  COTEACH_INGEST_EXE="$<TARGET_FILE:coteach-ingest>"
-  COTEACH_SEGMENTER_EXE="$<TARGET_FILE:coteach-segmenter>")
-add_dependencies(test_bench_services coteach-policy-server coteach-sim coteach-trainer
-  coteach-display coteach-ingest coteach-segmenter)
+coteach_uses_service_binaries(test_bench_services)
 gtest_discover_tests(test_bench_services WORKING_DIRECTORY ${dds_test_dir}
   DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 180 ENVIRONMENT_MODIFICATION "${dds_test_env}"
@@ -47,17 +38,7 @@ gtest_discover_tests(test_bench_services WORKING_DIRECTORY ${dds_test_dir}
 # Bench: the training pipeline (ingest, segmenter, trainer) against offline training, kill -9.
 add_executable(test_bench_pipeline test_bench_pipeline.cpp)
 target_link_libraries(test_bench_pipeline PRIVATE coteach_app coteach_sim GTest::gtest_main)
-target_compile_definitions(test_bench_pipeline PRIVATE
-  COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  COTEACH_CLI_EXE="$<TARGET_FILE:coteach>"
-  COTEACH_POLICY_SERVER_EXE="$<TARGET_FILE:coteach-policy-server>"
-  COTEACH_SIM_EXE="$<TARGET_FILE:coteach-sim>"
-  COTEACH_TRAINER_EXE="$<TARGET_FILE:coteach-trainer>"
-  COTEACH_DISPLAY_EXE="$<TARGET_FILE:coteach-display>"
-  COTEACH_INGEST_EXE="$<TARGET_FILE:coteach-ingest>"
-  COTEACH_SEGMENTER_EXE="$<TARGET_FILE:coteach-segmenter>")
-add_dependencies(test_bench_pipeline coteach coteach-policy-server coteach-sim coteach-trainer
-  coteach-ingest coteach-segmenter)
+coteach_uses_service_binaries(test_bench_pipeline)
 gtest_discover_tests(test_bench_pipeline WORKING_DIRECTORY ${dds_test_dir}
   DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 240 ENVIRONMENT_MODIFICATION "${dds_test_env}")

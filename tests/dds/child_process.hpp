@@ -1,7 +1,9 @@
 #pragma once
-// A service binary run as a child process, for the bench tests. Every wait is bounded; a child
-// still running when the object dies is killed, so a failing test leaves no process behind.
+// A service binary run as a child process, for the bench tests and bench_dds. Every wait is
+// bounded; a child still running when the object dies is killed, and a child gets SIGTERM when
+// its parent dies (PR_SET_PDEATHSIG), so a failing or interrupted run leaves no process behind.
 #include <fcntl.h>
+#include <sys/prctl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -20,9 +22,15 @@ class ChildProcess {
   /// Starts exe with args, stdout and stderr appended to log_path.
   ChildProcess(const std::string& exe, const std::vector<std::string>& args,
                const std::string& log_path) {
+    const pid_t parent = ::getpid();
     pid_ = ::fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ < 0) throw std::runtime_error("fork failed for " + exe);
     if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (::getppid() != parent) ::_exit(126);  // the parent died before prctl
+      sigset_t none;  // the parent may block signals for its own signal thread
+      sigemptyset(&none);
+      ::sigprocmask(SIG_SETMASK, &none, nullptr);
       const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
       if (fd >= 0) {
         ::dup2(fd, 1);
@@ -69,6 +77,21 @@ class ChildProcess {
   std::optional<int> stop(int sig, std::chrono::milliseconds timeout) {
     if (running()) ::kill(pid_, sig);
     return wait_exit(timeout);
+  }
+
+  /// WEXITSTATUS, or 128 + signal number; nullopt while running.
+  std::optional<int> exit_code() {
+    if (running()) return std::nullopt;
+    return WIFEXITED(*status_) ? WEXITSTATUS(*status_) : 128 + WTERMSIG(*status_);
+  }
+
+  /// SIGTERM, then SIGKILL if it has not exited within timeout; returns the exit code.
+  std::optional<int> terminate(std::chrono::milliseconds timeout) {
+    if (running() && !stop(SIGTERM, timeout)) {
+      ::kill(pid_, SIGKILL);
+      wait_exit(std::chrono::seconds(5));
+    }
+    return exit_code();
   }
 
   pid_t pid() const { return pid_; }

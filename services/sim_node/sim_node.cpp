@@ -32,10 +32,13 @@ SimNodeConfig load_sim_node_config(const app::LaunchOptions& options) {
   if (c.robot_id.empty()) m.fail("robot_id", "must not be empty");
   m.optional_path("robot", c.robot);
   m.optional_path("manifest", c.manifest);
-  int seed = static_cast<int>(c.seed);
-  m.optional("seed", seed);
-  if (seed < 0) m.fail("seed", "must be >= 0");
-  c.seed = static_cast<std::uint64_t>(seed);
+  auto read_seed = [&m](const char* key, std::uint64_t& out) {
+    int v = static_cast<int>(out);
+    m.optional(key, v);
+    if (v < 0) m.fail(key, "must be >= 0");
+    out = static_cast<std::uint64_t>(v);
+  };
+  read_seed("seed", c.seed);
   m.optional("demos", c.demos);
   if (c.demos < 1) m.fail("demos", "must be >= 1");
   m.optional("cycles", c.cycles);
@@ -54,10 +57,7 @@ SimNodeConfig load_sim_node_config(const app::LaunchOptions& options) {
       c.novice_display != "none") {
     m.fail("novice_display", "must be 'bars', 'circles' or 'none'");
   }
-  int novice_seed = static_cast<int>(c.novice_seed);
-  m.optional("novice_seed", novice_seed);
-  if (novice_seed < 0) m.fail("novice_seed", "must be >= 0");
-  c.novice_seed = static_cast<std::uint64_t>(novice_seed);
+  read_seed("novice_seed", c.novice_seed);
   m.optional("novice_cycles", c.novice_cycles);
   if (c.novice_cycles < 1) m.fail("novice_cycles", "must be >= 1");
   m.optional("sessions", c.sessions);

@@ -88,17 +88,7 @@ class SimJoystickBench : public ::testing::Test {
     sim_.reset();
     readers_reset();
     participant_.reset();
-    // Only this domain's SHM port files (7400 + 250 * domain + offsets < 250).
-    const int base = 7400 + 250 * domain_;
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator("/dev/shm", ec)) {
-      const std::string n = e.path().filename().string();
-      for (const std::string prefix : {"fastrtps_port", "sem.fastrtps_port"}) {
-        if (n.rfind(prefix, 0) != 0) continue;
-        const int port = std::atoi(n.c_str() + prefix.size());
-        if (port >= base && port < base + 250) fs::remove(e.path(), ec);
-      }
-    }
+    test::remove_shm_leftovers(domain_);
   }
   virtual void readers_reset() {
     states_.reset();

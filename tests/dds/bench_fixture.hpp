@@ -59,20 +59,7 @@ class BenchTest : public ::testing::Test {
     remove_shm_leftovers();
   }
 
-  /// Fast DDS names its SHM port files by port; the ports of one domain are 7400 + 250 * domain
-  /// + offsets below 250, so this never touches another test's files.
-  void remove_shm_leftovers() {
-    const int base = 7400 + 250 * domain_;
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator("/dev/shm", ec)) {
-      const std::string n = e.path().filename().string();
-      for (const std::string prefix : {"fastrtps_port", "sem.fastrtps_port"}) {
-        if (n.rfind(prefix, 0) != 0) continue;
-        const int port = std::atoi(n.c_str() + prefix.size());
-        if (port >= base && port < base + 250) fs::remove(e.path(), ec);
-      }
-    }
-  }
+  void remove_shm_leftovers() { test::remove_shm_leftovers(domain_); }
 
   void open_participant(int domain) {
     domain_ = domain;

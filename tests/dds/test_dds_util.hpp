@@ -1,6 +1,9 @@
 #pragma once
 // Shared helpers of the DDS tests: isolation from the environment and unique domains.
 #include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <system_error>
 
 namespace coteach::test {
 
@@ -8,6 +11,22 @@ namespace coteach::test {
 inline void clear_dds_environment() {
   ::unsetenv("ROS_DISCOVERY_SERVER");
   ::unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+}
+
+/// Removes the shared-memory port files of one domain that a killed process left in /dev/shm.
+/// Fast DDS names them by port; the ports of a domain are 7400 + 250 * domain + offsets below
+/// 250, so this never touches another test's files. Call only once this domain's processes ended.
+inline void remove_shm_leftovers(int domain) {
+  const int base = 7400 + 250 * domain;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
+    const std::string n = e.path().filename().string();
+    for (const std::string prefix : {"fastrtps_port", "sem.fastrtps_port"}) {
+      if (n.rfind(prefix, 0) != 0) continue;
+      const int port = std::atoi(n.c_str() + prefix.size());
+      if (port >= base && port < base + 250) std::filesystem::remove(e.path(), ec);
+    }
+  }
 }
 
 /// Domain ids of the DDS tests; every test has its own, so tests can run in parallel. Ranges

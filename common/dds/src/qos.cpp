@@ -57,6 +57,7 @@ fdds::DataReaderQos live_state_reader(Milliseconds deadline) {
 
 fdds::DataWriterQos lossless_writer(Milliseconds max_blocking) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.reliability().max_blocking_time = duration(max_blocking);
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;

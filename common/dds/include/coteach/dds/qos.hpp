@@ -19,7 +19,8 @@ eprosima::fastdds::dds::DataReaderQos live_state_reader(Milliseconds deadline);
 
 /// Recorded demonstrations: RELIABLE, KEEP_ALL, resource limits of 8 robots x 25000 samples in
 /// flight (readers' defaults of 5000 / 400 would throttle the stream), write() blocks up to
-/// `max_blocking` when the reader falls behind instead of dropping.
+/// `max_blocking` when the reader falls behind instead of dropping. The writer's history uses
+/// dynamic reusable memory: each kept sample takes its own size, not the type's maximum.
 eprosima::fastdds::dds::DataWriterQos lossless_writer(Milliseconds max_blocking);
 eprosima::fastdds::dds::DataReaderQos lossless_reader();
 

@@ -20,6 +20,12 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
+/// The journal is in the dataset directory by default: that directory must exist first.
+fs::path prepared_journal(const IngestConfig& c) {
+  fs::create_directories(c.dataset_dir);
+  return c.journal;
+}
+
 std::string default_dataset_name(const fs::path& dir) {
   fs::path p = dir.lexically_normal();
   if (p.filename().empty()) p = p.parent_path();
@@ -52,7 +58,7 @@ IngestConfig load_ingest_config(const app::LaunchOptions& options) {
 
 IngestNode::IngestNode(IngestConfig config)
     : config_(std::move(config)),
-      journal_((fs::create_directories(config_.dataset_dir), config_.journal)) {
+      journal_(prepared_journal(config_)) {
   const fs::path robot_copy = config_.dataset_dir / "robot.yaml";
   if (!config_.robot.empty()) {
     robot_ = io::load_robot(config_.robot);

@@ -84,13 +84,14 @@ std::vector<std::string> DatasetCollector::missing() const {
   return out;
 }
 
-std::vector<Demonstration> DatasetCollector::demos() const {
+std::vector<Demonstration> DatasetCollector::take_demos() {
   std::vector<Demonstration> out;
   for (const auto& d : announcement_->demos()) {
-    Demonstration demo = demos_.at(d.demo_id());
+    Demonstration demo = std::move(demos_.at(d.demo_id()));
     demo.name = d.demo_id();
     out.push_back(std::move(demo));
   }
+  demos_.clear();
   return out;
 }
 
@@ -173,7 +174,7 @@ void SegmenterNode::segment_and_publish(const std::string& name, Dataset& d) {
   const RobotModel& robot = d.collector.robot();
   try {
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<Demonstration> demos = d.collector.demos();
+    const std::vector<Demonstration> demos = d.collector.take_demos();
     const SegmentationModel model = fit_segmentation(robot, demos, params_.segmentation);
     ++revision_;
     const msg::SegmentationModel wire =
@@ -194,7 +195,6 @@ void SegmenterNode::segment_and_publish(const std::string& name, Dataset& d) {
       throw std::runtime_error("segmentation model not accepted by DDS");
     }
     d.done_revision = a.revision();
-    d.collector.clear_demos();
     counters_["revisions"] = revision_;
     counters_["segments"] = count;
     ++counters_["datasets_segmented"];
@@ -207,7 +207,6 @@ void SegmenterNode::segment_and_publish(const std::string& name, Dataset& d) {
   } catch (const std::exception& e) {
     ++counters_["failures"];
     d.done_revision = a.revision();  // the same data would fail again; wait for a new revision
-    d.collector.clear_demos();
     last_error_ = "dataset '" + name + "' revision " + std::to_string(a.revision()) +
                   ": segmentation failed: " + e.what();
     spdlog::error("{}", last_error_);

@@ -46,9 +46,8 @@ class DatasetCollector {
   const RobotModel& robot() const { return robot_; }
   std::vector<std::string> missing() const;
   bool complete() const { return has_announcement() && missing().empty(); }
-  /// The demos in announcement order (only when complete()).
-  std::vector<Demonstration> demos() const;
-  void clear_demos() { demos_.clear(); }
+  /// Moves the demos out, in announcement order (only when complete()); holds none afterwards.
+  std::vector<Demonstration> take_demos();
 
  private:
   std::optional<msg::DatasetAnnouncement> announcement_;

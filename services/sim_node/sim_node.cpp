@@ -275,6 +275,7 @@ void SimNode::wait_for_readers() {
 
 void SimNode::run() {
   status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
+  next_status_ = dds::Clock::now() + std::chrono::milliseconds(config_.status_period_ms);
   wait_for_readers();
   if (config_.operator_mode == "novice") {
     novice();
@@ -348,8 +349,6 @@ void SimNode::drive() {
   const double dt = 1.0 / robot_.sample_rate;
   const auto period = std::chrono::duration_cast<dds::Clock::duration>(
       std::chrono::duration<double>(dt / config_.speed));
-  const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
-  auto next_status = dds::Clock::now() + status_period;
   const auto n = static_cast<Eigen::Index>(robot_.dof());
   double time_offset = 0.0;
   while (!stop_requested()) {
@@ -389,17 +388,20 @@ void SimNode::drive() {
       state_out_->write(state);
       ++counters_["states_sent"];
       publish_joystick(pattern, state.stamp(), sticks);
-      if (dds::Clock::now() >= next_status) {
-        status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
-        next_status = dds::Clock::now() + status_period;
-      }
-      next += period;
-      const auto wait =
-          std::chrono::duration_cast<std::chrono::milliseconds>(next - dds::Clock::now());
-      if (wait.count() > 0 && wait_for_stop(wait)) return;
+      if (pace(next, period)) return;
     }
     time_offset += config_.follow_duration + dt;
   }
+}
+
+bool SimNode::pace(dds::Clock::time_point& next, dds::Clock::duration period) {
+  if (dds::Clock::now() >= next_status_) {
+    status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
+    next_status_ = dds::Clock::now() + std::chrono::milliseconds(config_.status_period_ms);
+  }
+  next += period;
+  const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - dds::Clock::now());
+  return wait.count() > 0 && wait_for_stop(wait);
 }
 
 void SimNode::write_summary(const std::string& text) {
@@ -423,8 +425,6 @@ void SimNode::novice() {
   const double dt = 1.0 / robot_.sample_rate;
   const auto period = std::chrono::duration_cast<dds::Clock::duration>(
       std::chrono::duration<double>(dt / config_.speed));
-  const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
-  auto next_status = dds::Clock::now() + status_period;
   const auto wall_start = dds::Clock::now();
   std::vector<study::CycleMetrics> all;
   std::uint64_t instructions = 0, answered = 0, samples = 0, policy_version = 0;
@@ -508,14 +508,7 @@ void SimNode::novice() {
                      sc.max_cycle_time);
         break;
       }
-      if (dds::Clock::now() >= next_status) {
-        status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
-        next_status = dds::Clock::now() + status_period;
-      }
-      next += period;
-      const auto wait =
-          std::chrono::duration_cast<std::chrono::milliseconds>(next - dds::Clock::now());
-      if (wait.count() > 0 && wait_for_stop(wait)) break;
+      if (pace(next, period)) break;
     }
     if (stop_requested() && dumps < static_cast<std::size_t>(config_.novice_cycles)) break;
     for (const auto& c : op.cycles()) all.push_back(c);
@@ -554,15 +547,8 @@ void SimNode::replay() {
   const ControlPattern* pattern = robot_.find_pattern(config_.pattern);  // may be absent here
   const auto period = std::chrono::duration_cast<dds::Clock::duration>(
       std::chrono::duration<double>(1.0 / (robot_.sample_rate * config_.speed)));
-  const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
-  auto next_status = dds::Clock::now() + status_period;
   double time_offset = 0.0;
   std::uint64_t pass = 0;
-  auto heartbeat = [&] {
-    if (dds::Clock::now() < next_status) return;
-    status_->publish(msg::SERVICE_RUNNING, 0, counters_, "");
-    next_status = dds::Clock::now() + status_period;
-  };
   do {
     for (const Demonstration& demo : demos_) {
       if (stop_requested()) break;
@@ -587,11 +573,7 @@ void SimNode::replay() {
           publish_demo_event(msg::DEMO_SAMPLE, demo_id, demo, 0, &state);
           ++recorded;
         }
-        heartbeat();
-        next += period;
-        const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(
-            next - dds::Clock::now());
-        if (wait.count() > 0 && wait_for_stop(wait)) break;
+        if (pace(next, period)) break;
       }
       // A demo cut short by stop() still ends with its true count: the receiver keeps it.
       if (demo_out_) publish_demo_event(msg::DEMO_END, demo_id, demo, recorded, nullptr);

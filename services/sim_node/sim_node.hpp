@@ -110,6 +110,10 @@ class SimNode : public app::Application {
   /// novice: sessions of novice_cycles cycles each; returns when done (or stopped).
   void novice();
   void write_summary(const std::string& text);
+  /// After a sample: the status heartbeat when due, then a sleep until the next slot of the
+  /// absolute schedule `next` (advanced by period, so a late tick does not shift later ones).
+  /// Returns true when stopping.
+  bool pace(dds::Clock::time_point& next, dds::Clock::duration period);
   void publish_joystick(const ControlPattern& pattern, double stamp,
                         const std::vector<double>& deflections);
   void wait_for_readers();
@@ -134,6 +138,7 @@ class SimNode : public app::Application {
   std::vector<double> deflections_;   ///< follow / joystick: the operator's current ones
   std::optional<dds::Clock::time_point> joystick_rx_;  ///< joystick: when the newest arrived
   std::unique_ptr<app::StatusReporter> status_;
+  dds::Clock::time_point next_status_{};  ///< next heartbeat of pace()
 };
 
 }  // namespace coteach::sim_node

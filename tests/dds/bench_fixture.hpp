@@ -44,9 +44,7 @@ class BenchTest : public ::testing::Test {
  protected:
   void SetUp() override {
     clear_dds_environment();
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::current_path() / (std::string(info->test_suite_name()) + "." + info->name());
-    fs::remove_all(dir_);
+    dir_ = fresh_test_dir();
     fs::create_directories(dir_ / "store");
     robot_ = io::load_robot(kRobotFile);
   }

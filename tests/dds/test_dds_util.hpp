@@ -1,5 +1,7 @@
 #pragma once
 // Shared helpers of the DDS tests: isolation from the environment and unique domains.
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -11,6 +13,17 @@ namespace coteach::test {
 inline void clear_dds_environment() {
   ::unsetenv("ROS_DISCOVERY_SERVER");
   ::unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+}
+
+/// A fresh, empty directory for the running test, "<suite>.<test>" below the working directory
+/// (the tier's run directory), so a failed test's files and logs stay there to be read.
+inline std::filesystem::path fresh_test_dir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const auto dir = std::filesystem::current_path() /
+                   (std::string(info->test_suite_name()) + "." + info->name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
 }
 
 /// Removes the shared-memory port files of one domain that a killed process left in /dev/shm.

@@ -111,16 +111,15 @@ void BM_InferenceQuery(benchmark::State& state) {
   Instructor ins(policy, robot(), "iso");
   const Demonstration& d = demos[0];
   ins.reset(d.objects);
-  std::vector<Eigen::VectorXd> v;
-  std::vector<Pose> poses;
+  std::vector<Eigen::VectorXd> v, q;
   for (std::size_t i = 0; i < d.size(); ++i) {
     v.push_back(d.velocity.row(static_cast<Eigen::Index>(i)).transpose());
-    poses.push_back(d.pose.row(static_cast<Eigen::Index>(i)).transpose());
+    q.push_back(d.position.row(static_cast<Eigen::Index>(i)).transpose());
   }
   std::size_t i = 0;
   double t = 0;
   for (auto _ : state) {
-    const Instruction& out = ins.step(t, v[i].data(), poses[i]);
+    const Instruction& out = ins.step(t, q[i].data(), v[i].data());
     benchmark::DoNotOptimize(out.instructed);
     t += 0.04;
     if (++i == v.size()) {

@@ -527,8 +527,8 @@ Workload make_workload(const fs::path& robot_file) {
   const std::size_t keep = w.demo.size() / 2;
   for (std::size_t i = 0; i <= keep; ++i) {
     const Eigen::VectorXd v = w.demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
-    const Pose pose = w.demo.pose.row(static_cast<Eigen::Index>(i)).transpose();
-    instructor.step(w.demo.time[i], v.data(), pose);
+    const Eigen::VectorXd q = w.demo.position.row(static_cast<Eigen::Index>(i)).transpose();
+    instructor.step(w.demo.time[i], q.data(), v.data());
   }
   msg::Instruction& m = w.instruction;
   m.robot_id(kRobotId);

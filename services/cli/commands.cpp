@@ -182,9 +182,9 @@ int instruct(const fs::path& policy_path, const fs::path& manifest, const std::s
     instructor.reset(objects_for_policy(ds, d, policy));
     bool prev_erroneous = false;
     for (std::size_t i = 0; i < demo.size(); ++i) {
+      const Eigen::VectorXd q = demo.position.row(static_cast<Eigen::Index>(i)).transpose();
       const Eigen::VectorXd v = demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
-      const Instruction& ins =
-          instructor.step(demo.time[i], v.data(), demo.pose.row(static_cast<Eigen::Index>(i)).transpose());
+      const Instruction& ins = instructor.step(demo.time[i], q.data(), v.data());
       ++samples;
       changes += ins.changed ? 1 : 0;
       // Count erroneous actions, not samples: the flag rises once per action.
@@ -230,6 +230,7 @@ int evaluate(const fs::path& policy_path, const fs::path& manifest, bool json) {
     };
     j["demos"] = demos.size();
     j["policy"] = acc(r.policy);
+    j["plan"] = acc(r.plan);
     j["baseline_no_subgoals"] = acc(r.baseline);
     std::cout << j.dump(2) << "\n";
   } else {
@@ -237,6 +238,8 @@ int evaluate(const fs::path& policy_path, const fs::path& manifest, bool json) {
               << r.policy.boundaries << " segment boundaries)\n"
               << "  subgoal policy:          top-1 " << num(100 * r.policy.top1_rate(), 3)
               << " %, top-3 " << num(100 * r.policy.top3_rate(), 3) << " %\n"
+              << "  plan's next step:        top-1 " << num(100 * r.plan.top1_rate(), 3)
+              << " %, top-3 " << num(100 * r.plan.top3_rate(), 3) << " %\n"
               << "  baseline (no subgoals):  top-1 " << num(100 * r.baseline.top1_rate(), 3)
               << " %, top-3 " << num(100 * r.baseline.top3_rate(), 3) << " %\n";
   }

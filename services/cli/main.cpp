@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "rehearse_command.hpp"
 #include "study_command.hpp"
 #include "coteach/io/error.hpp"
 #include "coteach/version.hpp"
@@ -96,6 +97,7 @@ int main(int argc, char** argv) {
 
   // `coteach study` (simulated teaching study) registers its own options.
   cli::StudyCommand study(app);
+  cli::RehearseCommand rehearse(app);
 
   CLI11_PARSE(app, argc, argv);
   // Logs go to stderr so that JSON on stdout stays machine-readable.
@@ -112,6 +114,7 @@ int main(int argc, char** argv) {
     if (*c_insp) return cli::inspect(policy, json);
     if (*c_cal) return cli::calibrate(cal);
     if (study.selected()) return study.run();
+    if (rehearse.selected()) return rehearse.run();
   } catch (const coteach::io::InputError& e) {
     std::cerr << "coteach: error: " << e.what() << "\n";
     return 2;

@@ -20,8 +20,13 @@ std::string state_problem(const msg::RobotState& state, std::size_t dof) {
     return std::to_string(state.velocity().size()) + " velocities, the robot has " +
            std::to_string(dof) + " joints";
   }
+  if (state.position().size() != dof) {
+    return std::to_string(state.position().size()) + " positions, the robot has " +
+           std::to_string(dof) + " joints";
+  }
   for (std::size_t j = 0; j < dof; ++j) {
     if (!std::isfinite(state.velocity()[j])) return "velocity " + std::to_string(j) + " not finite";
+    if (!std::isfinite(state.position()[j])) return "position " + std::to_string(j) + " not finite";
   }
   const auto& p = state.pose();
   if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()) ||
@@ -389,8 +394,8 @@ void PolicyServerNode::handle_state(const msg::RobotState& state) {
                std::to_string(state.sequence_number()) + " rejected: " + bad);
     out.status(msg::INSTRUCTION_BAD_STATE);
   } else {
-    const Pose pose(state.pose().x(), state.pose().y(), state.pose().z(), state.pose().pitch());
-    const Instruction& ins = s.instructor->step(state.stamp(), state.velocity().data(), pose);
+    const Instruction& ins =
+        s.instructor->step(state.stamp(), state.position().data(), state.velocity().data());
     fill_instruction(ins, robot_, *pattern_, out);
     out.status(msg::INSTRUCTION_OK);
   }

@@ -190,8 +190,8 @@ TEST_F(BenchTest, InstructionsEqualOfflineInstructor) {
     last_sequence = m.source_sequence();
     const std::size_t i = m.source_sequence();
     const Eigen::VectorXd v = demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
-    const Pose pose = demo.pose.row(static_cast<Eigen::Index>(i)).transpose();
-    const Instruction& want = offline.step(demo.time[i], v.data(), pose);
+    const Eigen::VectorXd q = demo.position.row(static_cast<Eigen::Index>(i)).transpose();
+    const Instruction& want = offline.step(demo.time[i], q.data(), v.data());
     EXPECT_EQ(m.source_stamp(), demo.time[i]);
     SCOPED_TRACE("sample " + std::to_string(i));
     expect_same(m, want, robot_, pattern);

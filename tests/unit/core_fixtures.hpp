@@ -53,4 +53,30 @@ inline Demonstration demo_from_velocity(const RobotModel& robot, const Eigen::Ma
   return d;
 }
 
+// A 2-joint robot sweeping joint 0 back and forth between two objects; at each object it moves
+// joint 1 up then down. The primitive "21" follows "12" at object a but "32" at object b.
+// pause_at_b: samples of "22" (holding still) after each swing to b.
+inline Demonstration sweep_demo(const RobotModel& robot, int cycles, int pause_at_b = 0) {
+  std::vector<Eigen::RowVector2d> v;
+  auto hold = [&](double a, double b, int n) {
+    for (int i = 0; i < n; ++i) v.emplace_back(a, b);
+  };
+  for (int c = 0; c < cycles; ++c) {
+    hold(0.5, 0.0, 40);   // 12: swing + towards b
+    hold(0.0, 0.0, pause_at_b);  // 22: an optional hold at b
+    hold(0.0, 0.4, 15);   // 21: joint 1 up
+    hold(0.0, -0.4, 15);  // 23: joint 1 down
+    hold(-0.5, 0.0, 40);  // 32: swing back towards a
+    hold(0.0, 0.4, 15);   // 21
+    hold(0.0, -0.4, 15);  // 23
+  }
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(v.size()), 2);
+  for (std::size_t i = 0; i < v.size(); ++i) m.row(static_cast<Eigen::Index>(i)) = v[i];
+  Demonstration d = demo_from_velocity(robot, m);
+  const Pose a = d.pose.row(0).transpose();
+  const Pose b = d.pose.row(40).transpose();
+  d.objects = {{"a", a.head<3>()}, {"b", b.head<3>()}};
+  return d;
+}
+
 }  // namespace coteach::test

@@ -1,7 +1,6 @@
 #include <gtest/gtest.h>
 
 #include "core_fixtures.hpp"
-#include "coteach/core/inference.hpp"
 #include "coteach/core/policy.hpp"
 
 namespace coteach {
@@ -21,33 +20,9 @@ TEST(Smoothing, RowsSumToOneWithZeroDiagonal) {
   EXPECT_EQ(smoothed_transitions(Eigen::MatrixXd::Zero(1, 1), 0.1)(0, 0), 1.0);
 }
 
-// A 2-joint robot sweeping joint 0 back and forth between two objects; at each object it moves
-// joint 1 up then down. The primitive "21" follows "12" at object a but "32" at object b.
-Demonstration sweep_demo(const RobotModel& robot, int cycles) {
-  std::vector<Eigen::RowVector2d> v;
-  auto hold = [&](double a, double b, int n) {
-    for (int i = 0; i < n; ++i) v.emplace_back(a, b);
-  };
-  for (int c = 0; c < cycles; ++c) {
-    hold(0.5, 0.0, 40);   // 12: swing + towards b
-    hold(0.0, 0.4, 15);   // 21: joint 1 up
-    hold(0.0, -0.4, 15);  // 23: joint 1 down
-    hold(-0.5, 0.0, 40);  // 32: swing back towards a
-    hold(0.0, 0.4, 15);   // 21
-    hold(0.0, -0.4, 15);  // 23
-  }
-  Eigen::MatrixXd m(static_cast<Eigen::Index>(v.size()), 2);
-  for (std::size_t i = 0; i < v.size(); ++i) m.row(static_cast<Eigen::Index>(i)) = v[i];
-  Demonstration d = test::demo_from_velocity(robot, m);
-  const Pose a = d.pose.row(0).transpose();
-  const Pose b = d.pose.row(40).transpose();
-  d.objects = {{"a", a.head<3>()}, {"b", b.head<3>()}};
-  return d;
-}
-
 TEST(Policy, CountsTransitionsPerSubgoal) {
   const RobotModel robot = test::planar_robot(2);
-  std::vector<Demonstration> demos{sweep_demo(robot, 4), sweep_demo(robot, 3)};
+  std::vector<Demonstration> demos{test::sweep_demo(robot, 4), test::sweep_demo(robot, 3)};
   PolicyParams params;
   params.dpmirl.lambda = 0.002;
   TrainingReport report;
@@ -75,11 +50,27 @@ TEST(Policy, CountsTransitionsPerSubgoal) {
   }
   const Eigen::MatrixXd pi = p.subgoal_transitions();
   for (Eigen::Index r = 0; r < pi.rows(); ++r) EXPECT_NEAR(pi.row(r).sum(), 1.0, 1e-12);
+
+  // Edges: every segment with a successor once. The swing "12" lasts 40 samples = 1.6 s in
+  // every cycle and always ends where "21" starts (the subgoal at object b).
+  std::size_t edge_total = 0;
+  for (const SubgoalEdge& e : p.edges) edge_total += e.count;
+  EXPECT_EQ(static_cast<double>(edge_total), p.global_counts.sum());
+  const auto i21 = *p.primitive_index(primitive_from_string("21", 2));
+  std::size_t swings = 0;
+  for (const SubgoalEdge& e : p.edges) {
+    if (e.primitive != primitive_from_string("12", 2)) continue;
+    swings += e.count;
+    EXPECT_NEAR(e.duration_mean, 1.6, 1e-9);
+    EXPECT_NEAR(e.duration_max, 1.6, 1e-9);
+    EXPECT_GT(p.transition_counts[e.to].col(static_cast<Eigen::Index>(i21)).sum(), 0.0);
+  }
+  EXPECT_EQ(swings, 7u);  // 4 + 3 cycles
 }
 
 TEST(Policy, RejectsInconsistentObjects) {
   const RobotModel robot = test::planar_robot(2);
-  std::vector<Demonstration> demos{sweep_demo(robot, 1), sweep_demo(robot, 1)};
+  std::vector<Demonstration> demos{test::sweep_demo(robot, 1), test::sweep_demo(robot, 1)};
   demos[1].objects[1].name = "c";
   EXPECT_THROW(train_policy(robot, demos, PolicyParams{}, nullptr), std::invalid_argument);
 }
@@ -106,7 +97,7 @@ TEST(Policy, TrainsFromSegmentsAsFromSamples) {
   // Theta of every primitive equals the mean and variance over all samples of its segments,
   // and training from segments (what the trainer service receives) equals train_policy.
   const RobotModel robot = test::planar_robot(2);
-  std::vector<Demonstration> demos{sweep_demo(robot, 4), sweep_demo(robot, 3)};
+  std::vector<Demonstration> demos{test::sweep_demo(robot, 4), test::sweep_demo(robot, 3)};
   for (auto& d : demos) {
     for (Eigen::Index i = 0; i < d.velocity.rows(); ++i) d.velocity(i, 0) += 0.01 * ((i * 7) % 5);
   }
@@ -157,115 +148,6 @@ TEST(Policy, TrainsFromSegmentsAsFromSamples) {
   // Statistics that do not belong to the segments are rejected, not pooled.
   segmented[1].velocity[2].count += 1;
   EXPECT_THROW(train_policy_from_segments(robot, model, segmented, params), std::invalid_argument);
-}
-
-TEST(Instructor, InstructsTheContextualSuccessorAndFlagsErrors) {
-  const RobotModel robot = test::planar_robot(2);
-  std::vector<Demonstration> demos{sweep_demo(robot, 4), sweep_demo(robot, 4)};
-  PolicyParams params;
-  params.dpmirl.lambda = 0.002;
-  const InstructionPolicy p = train_policy(robot, demos, params);
-  Instructor ins(p, robot, "iso");
-  ins.reset(demos[0].objects);
-  const Demonstration& d = demos[0];
-  const PrimitiveCode p12 = primitive_from_string("12", 2);
-  const PrimitiveCode p32 = primitive_from_string("32", 2);
-  int changes = 0;
-  PrimitiveCode before_second_swing = 0;
-  for (std::size_t i = 0; i < d.size(); ++i) {
-    const Eigen::VectorXd v = d.velocity.row(static_cast<Eigen::Index>(i)).transpose();
-    const Instruction& out = ins.step(d.time[i], v.data(), d.pose.row(static_cast<Eigen::Index>(i)).transpose());
-    changes += out.changed ? 1 : 0;
-    EXPECT_FALSE(out.erroneous) << "expert replay at sample " << i;
-    if (i == 40 + 30 - 1) before_second_swing = out.instructed;  // last sample of "23" at b
-    if (i == 140 - 1) {
-      EXPECT_EQ(out.instructed, p12) << "after 23 at a, swing towards b";
-    }
-  }
-  EXPECT_EQ(before_second_swing, p32) << "after 23 at b, swing back towards a";
-  // One change per segment boundary at most (no flicker): 6 segments per cycle, 4 cycles.
-  EXPECT_LE(changes, 24);
-
-  // Joystick: instructed "32" = joint 0 negative; pattern maps joint 0 with sign +1.
-  ins.reset(demos[0].objects);
-  Eigen::Vector2d still(0, 0);
-  const Pose at_b = d.pose.row(69).transpose();
-  Instruction out;
-  for (int i = 0; i < 10; ++i) out = ins.step(0.04 * i, still.data(), at_b);
-  // The operator now swings the wrong way for longer than the minimum duration: erroneous.
-  Eigen::Vector2d wrong(0.0, 0.0);
-  wrong[0] = 0.5;
-  wrong[1] = 0.4;  // "11": never executed by the expert
-  for (int i = 10; i < 20; ++i) out = ins.step(0.04 * i, wrong.data(), at_b);
-  EXPECT_EQ(out.current, primitive_from_string("11", 2));
-  EXPECT_TRUE(out.erroneous);
-  EXPECT_FALSE(out.operator_matches);
-}
-
-// Outside every subgoal region an operator who stops following the instruction gets a new one,
-// planned from the most likely subgoal and what they now do; one who follows it keeps it.
-TEST(Instructor, ReplansOutsideRegionsWhenTheOperatorDeviates) {
-  const RobotModel robot = test::planar_robot(2);
-  std::vector<Demonstration> demos{sweep_demo(robot, 4)};
-  PolicyParams params;
-  params.dpmirl.lambda = 0.002;
-  const InstructionPolicy p = train_policy(robot, demos, params);
-  Instructor ins(p, robot, "iso");
-  ins.reset(demos[0].objects);
-  const Pose far(5.0, 5.0, 5.0, 0.0);  // no region holds this pose
-  Eigen::Vector2d v(0.0, 0.0);
-  Instruction out = ins.step(0.0, v.data(), far);
-  ASSERT_FALSE(out.in_region);
-  const PrimitiveCode first = out.instructed;
-  // Follow the instruction: it holds.
-  for (std::size_t j = 0; j < 2; ++j) {
-    const Motion m = primitive_motion(first, j);
-    v[static_cast<Eigen::Index>(j)] = m == Motion::kPositive ? 0.5 : m == Motion::kNegative ? -0.5 : 0.0;
-  }
-  for (int i = 1; i < 10; ++i) out = ins.step(0.04 * i, v.data(), far);
-  EXPECT_EQ(out.instructed, first);
-  EXPECT_TRUE(out.operator_matches);
-  // Deviate to a primitive the experts know ("23"): the instruction is re-planned from it; the
-  // experts follow "23" by a swing ("12" or "32"), never by "21".
-  const PrimitiveCode p23 = primitive_from_string("23", 2);
-  ASSERT_NE(first, p23);
-  v << 0.0, -0.4;
-  for (int i = 10; i < 20; ++i) out = ins.step(0.04 * i, v.data(), far);
-  EXPECT_EQ(out.current, p23);
-  EXPECT_NE(out.instructed, first);
-  EXPECT_TRUE(out.instructed == primitive_from_string("12", 2) ||
-              out.instructed == primitive_from_string("32", 2))
-      << primitive_to_string(out.instructed, 2);
-}
-
-TEST(Instructor, DesiredVelocityAndJoystickFollowTheInstruction) {
-  const RobotModel robot = test::planar_robot(2);
-  std::vector<Demonstration> demos{sweep_demo(robot, 3)};
-  PolicyParams params;
-  params.dpmirl.lambda = 0.002;
-  const InstructionPolicy p = train_policy(robot, demos, params);
-  Instructor ins(p, robot, "iso");
-  ins.reset(demos[0].objects);
-  const Demonstration& d = demos[0];
-  for (std::size_t i = 0; i < 70; ++i) {
-    const Eigen::VectorXd v = d.velocity.row(static_cast<Eigen::Index>(i)).transpose();
-    ins.step(d.time[i], v.data(), d.pose.row(static_cast<Eigen::Index>(i)).transpose());
-  }
-  const Instruction& out = ins.last();
-  for (std::size_t j = 0; j < 2; ++j) {
-    const Motion m = primitive_motion(out.instructed, j);
-    const double v = out.desired_velocity[static_cast<Eigen::Index>(j)];
-    if (m == Motion::kStationary) {
-      EXPECT_EQ(v, 0.0);
-    } else if (m == Motion::kPositive) {
-      EXPECT_GT(v, 0.0);
-    } else {
-      EXPECT_LT(v, 0.0);
-    }
-    EXPECT_NEAR(out.joystick[j], v / robot.joints[j].max_velocity, 1e-12);
-  }
-  EXPECT_THROW(Instructor(p, robot, "no-such-pattern"), std::invalid_argument);
-  EXPECT_THROW(Instructor(p, test::planar_robot(3), "iso"), std::invalid_argument);
 }
 
 }  // namespace

@@ -77,6 +77,9 @@ InstructionPolicy make_policy() {
   p.transition_counts = {t0, t1};
   p.global_counts = t0 + t1;
   p.summary = {5, 1234, 40, 49.36};
+  p.edges = {{0, coteach::primitive_from_string("12", 2), 1, 3, 1.25, 2.0},
+             {1, coteach::primitive_from_string("21", 2), 0, 2, 0.5, 0.75}};
+  p.params.guidance.approach_time = 0.25;
   return p;
 }
 
@@ -96,6 +99,22 @@ void expect_same(const InstructionPolicy& a, const InstructionPolicy& b) {
   EXPECT_EQ(a.params.smoothing, b.params.smoothing);
   EXPECT_EQ(a.params.error_probability, b.params.error_probability);
   EXPECT_EQ(a.params.gate_mahalanobis2, b.params.gate_mahalanobis2);
+  EXPECT_EQ(a.params.guidance.arrive_mahalanobis2, b.params.guidance.arrive_mahalanobis2);
+  EXPECT_EQ(a.params.guidance.approach_time, b.params.guidance.approach_time);
+  EXPECT_EQ(a.params.guidance.min_speed_fraction, b.params.guidance.min_speed_fraction);
+  EXPECT_EQ(a.params.guidance.min_hold, b.params.guidance.min_hold);
+  EXPECT_EQ(a.params.guidance.reversal_window, b.params.guidance.reversal_window);
+  EXPECT_EQ(a.params.guidance.adopt_time, b.params.guidance.adopt_time);
+  EXPECT_EQ(a.params.guidance.reaction_prior, b.params.guidance.reaction_prior);
+  ASSERT_EQ(a.edges.size(), b.edges.size());
+  for (std::size_t e = 0; e < a.edges.size(); ++e) {
+    EXPECT_EQ(a.edges[e].from, b.edges[e].from);
+    EXPECT_EQ(a.edges[e].primitive, b.edges[e].primitive);
+    EXPECT_EQ(a.edges[e].to, b.edges[e].to);
+    EXPECT_EQ(a.edges[e].count, b.edges[e].count);
+    EXPECT_EQ(a.edges[e].duration_mean, b.edges[e].duration_mean);
+    EXPECT_EQ(a.edges[e].duration_max, b.edges[e].duration_max);
+  }
   EXPECT_EQ(a.segmentation.params.eta, b.segmentation.params.eta);
   ASSERT_EQ(a.segmentation.joints.size(), b.segmentation.joints.size());
   for (std::size_t j = 0; j < a.segmentation.joints.size(); ++j) {
@@ -182,7 +201,7 @@ using coteach::test::TempDir;
 TEST(PolicyYaml, RoundTripIsByteIdenticalAndBitExact) {
   const InstructionPolicy p = make_policy();
   const std::string text = coteach::io::policy_to_yaml(p);
-  EXPECT_EQ(text.rfind("schema: coteach-policy/1\n", 0), 0u);
+  EXPECT_EQ(text.rfind("schema: coteach-policy/2\n", 0), 0u);
   const InstructionPolicy q = coteach::io::parse_policy(text, "policy.yaml", &loader());
   expect_same(p, q);
   EXPECT_EQ(coteach::io::policy_to_yaml(q), text);
@@ -306,7 +325,13 @@ TEST(PolicyYaml, ValidationNamesLineAndField) {
     std::string from, to, field, message;
   };
   const Case cases[] = {
-      {"schema: coteach-policy/1", "schema: coteach-policy/2", "schema", "unsupported schema"},
+      {"schema: coteach-policy/2", "schema: coteach-policy/1", "schema", "retrain"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 2, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "edges[0].from", "below 2"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 0, primitive: \"11\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "edges[0].primitive", "not a primitive"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 0, primitive: \"12\", to: 1, count: 0, duration_mean: 1.25, duration_max: 2.0}", "edges[0].count", "at least 1"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 0.5}", "edges[0].duration_max",
+       "at least duration_mean"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 1, primitive: \"21\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "edges[1]", "sorted"},
       {"training:\n", "extra: 1\ntraining:\n", "extra", "unknown key"},
       {"  smoothing: 0.1", "  smoothing: .nan", "params.smoothing", "finite"},
       {"  smoothing: 0.1", "  smoothing: -0.1", "params.smoothing", "must be in"},
@@ -345,7 +370,7 @@ TEST(PolicyYaml, ValidationNamesLineAndField) {
     // The edit starts on the line where `from` was.
     int line = line_of(text, c.from);
     if (c.field == "segmentation.joints") line = line_of(bad, "    - classes:");
-    if (c.field.find("counts[0]") != std::string::npos) line += 1;
+    if (c.field.find("counts[0]") != std::string::npos || c.field == "edges[1]") line += 1;
     expect_error(bad, line, c.field, c.message);
   }
   // A missing key is reported at its parent mapping.
@@ -357,7 +382,7 @@ TEST(PolicyYaml, ValidationNamesLineAndField) {
 TEST(PolicyYaml, NotAPolicyAndSyntaxErrors) {
   const std::string robot_text = coteach::io::robot_to_yaml(loader());
   expect_error(robot_text, 1, "schema", "not a coteach policy");
-  expect_error("schema: coteach-policy/1\nrobot: {name: x\n", 3, "", "YAML syntax error");
+  expect_error("schema: coteach-policy/2\nrobot: {name: x\n", 3, "", "YAML syntax error");
   expect_error("", 0, "", "empty");
   try {
     coteach::io::load_policy("/nonexistent/policy.yaml");

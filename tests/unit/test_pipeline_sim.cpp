@@ -112,52 +112,54 @@ TEST_F(TruckLoading, TrainingIsDeterministic) {
   EXPECT_EQ(io::policy_to_yaml(again), io::policy_to_yaml(*policy_));
 }
 
-// The anti-flicker rule (docs/algorithms.md §4.3): the instruction changes only on a sample where
-// the operator's debounced primitive or the subgoal changed, never because of one noisy sample.
-// Expert replay also shows few erroneous actions.
+// Expert replay through the Instructor (docs/algorithms.md, section 4): the instruction never
+// reverses A -> B -> A within 0.5 s, changes at most about once per segment, follows the expert
+// (who ignores it) most of the time by adopting the expert's own moves, and few of the expert's
+// actions look erroneous.
 TEST_F(TruckLoading, ExpertReplayIsRarelyErroneousAndInstructionsDoNotFlicker) {
   Instructor ins(*policy_, *robot_, "iso");
-  std::size_t actions = 0, erroneous = 0, changes = 0, unexplained = 0, reversals = 0;
+  std::size_t actions = 0, erroneous = 0, changes = 0, reversals = 0, moving = 0, matching = 0;
   std::size_t segments = 0;
   for (const auto& d : held_->demos) {
     ins.reset(d.demo.objects);
     bool prev_err = false;
     PrimitiveCode prev_current = 0, before_change = 0;
-    int prev_subgoal = -2;
-    bool prev_in_region = false;
     double changed_at = -1e9;
     for (std::size_t i = 0; i < d.demo.size(); ++i) {
       const Eigen::VectorXd v = d.demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
+      const Eigen::VectorXd q = d.demo.position.row(static_cast<Eigen::Index>(i)).transpose();
       const PrimitiveCode previous = ins.last().instructed;
-      const Instruction& out =
-          ins.step(d.demo.time[i], v.data(), d.demo.pose.row(static_cast<Eigen::Index>(i)).transpose());
+      const Instruction& out = ins.step(d.demo.time[i], q.data(), v.data());
       if (out.current != prev_current) ++actions;
       if (out.erroneous && !prev_err) ++erroneous;
       if (out.changed) {
         ++changes;
-        // Entering a region can keep the reported (most likely) subgoal the same.
-        if (out.current == prev_current && out.subgoal == prev_subgoal &&
-            out.in_region == prev_in_region) {
-          ++unexplained;
-        }
         if (out.instructed == before_change && out.time - changed_at < 0.5) ++reversals;
         before_change = previous;
         changed_at = out.time;
       }
+      if (out.current != stationary_primitive(4)) {
+        ++moving;
+        matching += out.operator_matches ? 1 : 0;
+      }
       prev_err = out.erroneous;
       prev_current = out.current;
-      prev_subgoal = out.subgoal;
-      prev_in_region = out.in_region;
     }
     segments += segment_demo(policy_->segmentation, d.demo, 0).size();
   }
   std::printf("expert replay: %zu actions, %zu erroneous, %zu instruction changes (%zu changed "
-              "back within 0.5 s), %zu segments\n",
-              actions, erroneous, changes, reversals, segments);
-  EXPECT_EQ(unexplained, 0u) << "changes without a primitive or subgoal change";
+              "back within 0.5 s), %zu segments, instruction matched in %.1f %% of moving "
+              "samples\n",
+              actions, erroneous, changes, reversals, segments,
+              100.0 * static_cast<double>(matching) / static_cast<double>(moving));
+  EXPECT_EQ(reversals, 0u);
   // An expert is the reference: at most 5 % of its actions may look erroneous.
   EXPECT_LE(erroneous * 20, actions);
   EXPECT_LE(changes, segments + segments / 2);
+  // The instruction leads the operator by their reaction time, so even a perfect match of
+  // plans leaves a gap at every change; 0.47 measured with adoption, 0.38 without it.
+  EXPECT_GE(static_cast<double>(matching), 0.42 * static_cast<double>(moving))
+      << "the plan does not follow a competent operator's own moves";
 }
 
 // One noisy sample (a velocity spike on a joint) changes neither the operator's primitive nor
@@ -166,17 +168,17 @@ TEST_F(TruckLoading, OneNoisySampleDoesNotChangeTheInstruction) {
   Instructor ins(*policy_, *robot_, "iso");
   const auto& d = held_->demos[0].demo;
   ins.reset(d.objects);
-  const Pose pose = d.pose.row(0).transpose();
+  const Eigen::VectorXd q = d.position.row(0).transpose();
   Eigen::VectorXd still = Eigen::VectorXd::Zero(4);
-  for (int i = 0; i < 20; ++i) ins.step(0.04 * i, still.data(), pose);
+  for (int i = 0; i < 20; ++i) ins.step(0.04 * i, q.data(), still.data());
   const Instruction before = ins.last();
   Eigen::VectorXd spike = still;
   spike[1] = 0.5;  // boom, one sample
-  const Instruction& during = ins.step(0.8, spike.data(), pose);
+  const Instruction& during = ins.step(0.8, q.data(), spike.data());
   EXPECT_NE(during.raw, before.current) << "the spike is visible in the raw class";
   EXPECT_EQ(during.current, before.current);
   EXPECT_EQ(during.instructed, before.instructed);
-  const Instruction& after = ins.step(0.84, still.data(), pose);
+  const Instruction& after = ins.step(0.84, q.data(), still.data());
   EXPECT_EQ(after.instructed, before.instructed);
   EXPECT_FALSE(after.changed);
 }

@@ -30,7 +30,8 @@ LiveRun run(const RobotModel& robot, const InstructionPolicy& policy, sim::Displ
   for (std::size_t i = 0; i < max_samples && op.dumps() < 2; ++i) {
     op.step();
     const Instruction& ins =
-        instructor.step(op.plant().time(), op.measured_velocity().data(), op.plant().pose());
+        instructor.step(op.plant().time(), op.plant().position().data(),
+                        op.measured_velocity().data());
     op.answer(ins.current, ins.erroneous);
     op.show(ins.joystick);  // seen at the next sample, as over DDS
     r.erroneous_answers += ins.erroneous;

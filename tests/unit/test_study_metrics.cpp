@@ -170,13 +170,12 @@ TEST(StudyMetrics, ErroneousActionsCountedOncePerActionFromTheInstructor) {
   const sim::TruckTask task = draw_task(robot, 7);
   const auto objects = task.objects();
   instructor.reset(objects);
-  const Pose pose = robot.forward_kinematics(task.start);
   std::vector<SampleRecord> records;
   auto run = [&](double v, int samples) {
     const double vel[4] = {v * 0.8, v * 0.6, v * 0.8, v * 1.2};
     for (int i = 0; i < samples; ++i) {
       const double t = static_cast<double>(records.size() + 1) * kDt;
-      const Instruction& ins = instructor.step(t, vel, pose);
+      const Instruction& ins = instructor.step(t, task.start.data(), vel);
       SampleRecord r;
       r.time = t;
       r.current = ins.current;

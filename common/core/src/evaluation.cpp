@@ -51,14 +51,13 @@ EvaluationResult evaluate_next_primitive(const InstructionPolicy& policy, const 
     instructor.reset(demo.objects);
     std::size_t next_boundary = 0;  // index of the segment whose last sample comes next
     for (std::size_t i = 0; i < demo.size(); ++i) {
+      const Eigen::VectorXd q = demo.position.row(static_cast<Eigen::Index>(i)).transpose();
       const Eigen::VectorXd v = demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
-      const Pose pose = demo.pose.row(static_cast<Eigen::Index>(i)).transpose();
-      const Instruction& ins = instructor.step(demo.time[i], v.data(), pose);
+      const Instruction& ins = instructor.step(demo.time[i], q.data(), v.data());
       while (next_boundary + 1 < segs.size() && segs[next_boundary].end - 1 == i) {
         const PrimitiveCode truth = segs[next_boundary + 1].primitive;
-        score(result.policy, ins.ranked.empty() ? std::vector<PrimitiveCode>{ins.instructed}
-                                                : ins.ranked,
-              truth);
+        score(result.policy, ins.forecast, truth);
+        score(result.plan, predicted_next(ins), truth);
         score(result.baseline, baseline_ranked(policy, global, segs[next_boundary].primitive),
               truth);
         ++next_boundary;

@@ -12,7 +12,44 @@ namespace {
 // A subgoal region must beat the active one by this log-likelihood margin (a factor of 4) before
 // the active subgoal switches: noise on the boundary of two overlapping regions cannot flicker.
 constexpr double kHysteresis = 1.3862943611198906;  // log(4)
+// [s] How far ahead a motion is followed when judging where it leads: longer than any single
+// move of a cycle (experts' segments last up to about 2 s).
+constexpr double kLookAhead = 3.0;
+// A move must bring the machine at least this much closer (squared Mahalanobis distance, as a
+// fraction) to count as leading to a target: smaller gains are noise, or a wait in disguise.
+constexpr double kMinGain = 0.2;
+// [s] Slowest response to an instruction that still counts as a reaction to it (human choice
+// reaction times with a hydraulic machine's lag stay well below this).
+constexpr double kMaxReaction = 1.0;
+
+double wrap_angle(double a) {
+  a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
+  return a == -std::numbers::pi ? std::numbers::pi : a;
+}
+
 }  // namespace
+
+const char* plan_event_name(PlanEvent e) {
+  switch (e) {
+    case PlanEvent::kStart:
+      return "start";
+    case PlanEvent::kArrived:
+      return "arrived";
+    case PlanEvent::kBlocked:
+      return "blocked";
+    case PlanEvent::kNoProgress:
+      return "no_progress";
+    case PlanEvent::kTimeUp:
+      return "time_up";
+    case PlanEvent::kAdopted:
+      return "adopted";
+  }
+  return "?";
+}
+
+const std::vector<PrimitiveCode>& predicted_next(const Instruction& ins) {
+  return ins.current != ins.instructed || ins.next_ranked.empty() ? ins.ranked : ins.next_ranked;
+}
 
 Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
                        const std::string& pattern)
@@ -27,6 +64,7 @@ Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
                                 robot.name + "' has " + std::to_string(robot.dof()));
   }
   if (policy.primitives.empty()) throw std::invalid_argument("policy has no primitives");
+  if (policy.subgoals.empty()) throw std::invalid_argument("policy has no subgoals");
   for (std::size_t k = 0; k < policy.subgoal_count(); ++k) {
     pi_.push_back(policy.primitive_transitions(k));
     const Eigen::LLT<Eigen::Matrix4d> llt(policy.subgoals[k].covariance);
@@ -35,9 +73,33 @@ Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
     log_norm_.push_back(-0.5 * (log_det + kPoseDim * std::log(2.0 * std::numbers::pi)));
   }
   sample_period_ = robot.sample_rate > 0 ? 1.0 / robot.sample_rate : 0.04;
-  out_.desired_velocity = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot.dof()));
+  // A run of k samples lasts k sample periods; the tolerance keeps 0.08 s at 25 Hz at 2 samples.
+  min_samples_ = std::max(
+      1, static_cast<int>(std::ceil(policy.params.segmentation.min_duration / sample_period_ - 1e-6)));
+  still_ = stationary_primitive(policy.dof);
+  const auto dof = static_cast<Eigen::Index>(robot.dof());
+  for (const PrimitiveInfo& info : policy.primitives) {
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(dof);
+    for (Eigen::Index j = 0; j < dof; ++j) {
+      const Motion m = primitive_motion(info.code, static_cast<std::size_t>(j));
+      if (m == Motion::kStationary) continue;
+      const double sign = m == Motion::kPositive ? 1.0 : -1.0;
+      // theta's mean speed, never with the wrong sign, never slower than the motion floor.
+      const double floor_speed = policy.params.segmentation.min_motion_fraction *
+                                 robot.joints[static_cast<std::size_t>(j)].max_velocity;
+      v[j] = sign * std::max(std::abs(info.velocity_mean[j]), floor_speed);
+    }
+    velocity_.push_back(std::move(v));
+  }
+  edge_begin_.assign(policy.subgoal_count() + 1, policy.edges.size());
+  for (std::size_t e = policy.edges.size(); e-- > 0;) edge_begin_[policy.edges[e].from] = e;
+  for (std::size_t k = policy.subgoal_count(); k-- > 0;) {
+    edge_begin_[k] = std::min(edge_begin_[k], edge_begin_[k + 1]);
+  }
+  out_.desired_velocity = Eigen::VectorXd::Zero(dof);
   out_.joystick.assign(pattern_->axes.size(), 0.0);
   out_.ranked.reserve(3);
+  out_.next_ranked.reserve(3);
 }
 
 void Instructor::reset(std::span<const TaskObject> objects) {
@@ -51,66 +113,372 @@ void Instructor::reset(std::span<const TaskObject> objects) {
   started_ = false;
   active_ = -1;
   candidate_ = current_ = previous_ = 0;
+  candidate_samples_ = 0;
+  from_ = 0;
+  plan_prev_ = 0;
+  replaced_ = 0;
+  replaced_at_ = -std::numeric_limits<double>::infinity();
+  adopted_checked_ = true;
+  reaction_ = policy_.params.guidance.reaction_prior;
+  awaiting_response_ = false;
   out_ = Instruction{};
   out_.desired_velocity = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot_.dof()));
   out_.joystick.assign(pattern_->axes.size(), 0.0);
   out_.ranked.reserve(3);
+  out_.next_ranked.reserve(3);
 }
 
-void Instructor::decide(std::size_t k) {
-  const auto& counts = policy_.transition_counts[k];
-  auto row_has_data = [&](PrimitiveCode code) -> std::optional<std::size_t> {
-    const auto i = policy_.primitive_index(code);
-    if (i && counts.row(static_cast<Eigen::Index>(*i)).sum() > 0.0) return i;
-    return std::nullopt;
-  };
-  // The operator's previous primitive: what they do now; when they hold still, what they did
-  // before stopping.
-  std::optional<std::size_t> prev = row_has_data(current_);
-  if (!prev && current_ == stationary_primitive(policy_.dof)) prev = row_has_data(previous_);
+ObjectState Instructor::state_in(std::size_t k, const Pose& pose) const {
+  const Subgoal& g = policy_.subgoals[k];
+  ObjectState d = to_object_frame(pose, objects_[g.object].position) - g.mean;
+  d[3] = wrap_angle(d[3]);
+  return d;
+}
 
-  const auto np = static_cast<Eigen::Index>(policy_.primitive_count());
-  Eigen::VectorXd probs(np);
-  if (prev) {
-    probs = pi_[k].row(static_cast<Eigen::Index>(*prev)).transpose();
-    probs[static_cast<Eigen::Index>(*prev)] = -1.0;  // never instruct what is being done already
-  } else {
-    // No evidence for this predecessor here: the primitives experts started from this subgoal.
-    const Eigen::VectorXd started = counts.colwise().sum().transpose();
-    const double total = started.sum() + policy_.params.smoothing * static_cast<double>(np);
-    if (!(total > 0.0)) return;  // nothing known: keep the current instruction
-    probs = (started.array() + policy_.params.smoothing) / total;
+double Instructor::mahalanobis2(std::size_t k, const Pose& pose) const {
+  const ObjectState d = state_in(k, pose);
+  return d.dot(inverse_cov_[k] * d);
+}
+
+double Instructor::approach_rate(std::size_t k, std::size_t i, const Eigen::VectorXd& q) const {
+  return approach_rate(k, velocity_[i], q);
+}
+
+double Instructor::approach_rate(std::size_t k, const Eigen::VectorXd& v,
+                                 const Eigen::VectorXd& q) const {
+  const Eigen::VectorXd ahead = q + sample_period_ * v;
+  return (mahalanobis2(k, robot_.forward_kinematics(ahead)) -
+          mahalanobis2(k, robot_.forward_kinematics(q))) /
+         sample_period_;
+}
+
+Instructor::Reach Instructor::reach(std::size_t k, const Eigen::VectorXd& v,
+                                    const Eigen::VectorXd& q) const {
+  Reach r;
+  r.best_m2 = mahalanobis2(k, robot_.forward_kinematics(q));
+  r.enter_time = r.best_m2 <= policy_.params.guidance.arrive_mahalanobis2
+                     ? 0.0
+                     : std::numeric_limits<double>::infinity();
+  Eigen::VectorXd at = q;
+  const int steps = static_cast<int>(std::ceil(kLookAhead / sample_period_));
+  for (int s = 1; s <= steps; ++s) {
+    for (Eigen::Index j = 0; j < at.size(); ++j) {
+      const JointSpec& spec = robot_.joints[static_cast<std::size_t>(j)];
+      at[j] = std::clamp(at[j] + v[j] * sample_period_, spec.min_position, spec.max_position);
+    }
+    const double m2 = mahalanobis2(k, robot_.forward_kinematics(at));
+    const double t = s * sample_period_;
+    if (m2 < r.best_m2) {
+      r.best_m2 = m2;
+      r.best_time = t;
+    }
+    if (m2 <= policy_.params.guidance.arrive_mahalanobis2 && std::isinf(r.enter_time)) {
+      r.enter_time = t;
+    }
+    if (m2 > r.best_m2 * 4.0 + 1.0) break;  // well past the closest approach
   }
+  return r;
+}
+
+Eigen::VectorXd Instructor::advance(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                                    double dt) const {
+  Eigen::VectorXd out = q + dt * v;
+  for (Eigen::Index j = 0; j < out.size(); ++j) {
+    const JointSpec& spec = robot_.joints[static_cast<std::size_t>(j)];
+    out[j] = std::clamp(out[j], spec.min_position, spec.max_position);
+  }
+  return out;
+}
+
+bool Instructor::blocked(std::size_t i, const Eigen::VectorXd& q) const {
+  for (std::size_t j = 0; j < robot_.dof(); ++j) {
+    const double v = velocity_[i][static_cast<Eigen::Index>(j)];
+    const double next = q[static_cast<Eigen::Index>(j)] + v * sample_period_;
+    if ((v > 0.0 && next >= robot_.joints[j].max_position) ||
+        (v < 0.0 && next <= robot_.joints[j].min_position)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+bool Instructor::has_data(std::size_t k, PrimitiveCode prev) const {
+  const auto i = policy_.primitive_index(prev);
+  return i && policy_.transition_counts[k].row(static_cast<Eigen::Index>(*i)).sum() > 0.0;
+}
+
+Eigen::VectorXd Instructor::next_probabilities(std::size_t k, PrimitiveCode prev) const {
+  const auto& counts = policy_.transition_counts[k];
+  const auto np = static_cast<Eigen::Index>(policy_.primitive_count());
+  if (const auto i = policy_.primitive_index(prev);
+      i && counts.row(static_cast<Eigen::Index>(*i)).sum() > 0.0) {
+    Eigen::VectorXd probs = pi_[k].row(static_cast<Eigen::Index>(*i)).transpose();
+    probs[static_cast<Eigen::Index>(*i)] = 0.0;
+    return probs;
+  }
+  // No evidence for this predecessor here: the primitives experts started from this subgoal.
+  const Eigen::VectorXd started = counts.colwise().sum().transpose();
+  const double total = started.sum() + policy_.params.smoothing * static_cast<double>(np);
+  if (!(total > 0.0)) return Eigen::VectorXd::Constant(np, 1.0 / static_cast<double>(np));
+  return (started.array() + policy_.params.smoothing) / total;
+}
+
+bool Instructor::excluded(PrimitiveCode code) const {
+  return code == replaced_ && now_ - replaced_at_ < policy_.params.guidance.reversal_window;
+}
+
+void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen::VectorXd& q,
+                               int only_target, std::vector<Candidate>& out,
+                               bool under_way) const {
+  out.clear();
+  const GuidanceParams& g = policy_.params.guidance;
+  const Eigen::VectorXd probs = next_probabilities(from, prev);
+  // Without evidence for the previous primitive here, Pi says where the experts went next.
+  const bool by_subgoal = !has_data(from, prev);
+  const Eigen::MatrixXd pi = by_subgoal ? policy_.subgoal_transitions() : Eigen::MatrixXd();
+  const Pose pose = robot_.forward_kinematics(q);
+  for (std::size_t e = edge_begin_[from]; e < edge_begin_[from + 1]; ++e) {
+    const SubgoalEdge& edge = policy_.edges[e];
+    const std::size_t i = *policy_.primitive_index(edge.primitive);
+    // P(primitive | from, prev) P(to | from, primitive), or, by subgoal,
+    // Pi(from, to) P(primitive | from, to): shares of the experts' moves from here.
+    std::size_t share = 0;
+    for (std::size_t f = edge_begin_[from]; f < edge_begin_[from + 1]; ++f) {
+      const SubgoalEdge& other = policy_.edges[f];
+      if (by_subgoal ? other.to == edge.to : other.primitive == edge.primitive) share += other.count;
+    }
+    Candidate c;
+    c.primitive = edge.primitive;
+    const double first =
+        by_subgoal ? (edge.to == from ? 0.0
+                                      : pi(static_cast<Eigen::Index>(from),
+                                           static_cast<Eigen::Index>(edge.to)))
+                   : probs[static_cast<Eigen::Index>(i)];
+    c.weight = first * static_cast<double>(edge.count) / static_cast<double>(share);
+    if (edge.primitive == still_) {
+      if (only_target >= 0 || edge.duration_mean < g.min_hold || excluded(still_)) continue;
+      c.timed = true;
+      c.duration = edge.duration_mean;
+      c.target = static_cast<int>(from);
+    } else if (edge.to == from) {
+      // A move that stays inside its subgoal has no destination to lead to: it lasts as long
+      // as the experts' did.
+      if (only_target >= 0 || excluded(edge.primitive) || blocked(i, q)) continue;
+      c.timed = true;
+      c.duration = edge.duration_mean;
+      c.target = static_cast<int>(from);
+    } else {
+      if (only_target >= 0 && edge.to != static_cast<std::size_t>(only_target)) continue;
+      if (excluded(edge.primitive) || blocked(i, q)) continue;
+      const double m2 = mahalanobis2(edge.to, pose);
+      if (m2 <= g.arrive_mahalanobis2) continue;  // already there
+      const Reach r = reach(edge.to, velocity_[i], q);
+      // A move shorter than the operator's reaction would be overshot, unless it is already
+      // under way (the operator's own move being adopted).
+      if (!(r.best_m2 <= (1.0 - kMinGain) * m2) || (!under_way && r.best_time < lead())) continue;
+      c.target = static_cast<int>(edge.to);
+    }
+    // One candidate per primitive: its most likely destination.
+    auto same = std::find_if(out.begin(), out.end(),
+                             [&](const Candidate& o) { return o.primitive == c.primitive; });
+    if (same == out.end()) {
+      out.push_back(c);
+    } else if (c.weight > same->weight) {
+      *same = c;
+    }
+  }
+  // Best first; ties keep edge order (primitive string, then destination), so it is deterministic.
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.weight > b.weight; });
+}
+
+bool Instructor::closed_loop(int target, const Eigen::VectorXd& q, Candidate& out) const {
+  // a_CL: of every primitive the experts used, the one whose motion gets closest to the target.
+  const auto k = static_cast<std::size_t>(target);
+  double best = (1.0 - kMinGain) * mahalanobis2(k, robot_.forward_kinematics(q));
+  bool found = false;
+  for (std::size_t i = 0; i < policy_.primitive_count(); ++i) {
+    const PrimitiveCode code = policy_.primitives[i].code;
+    if (code == still_ || excluded(code) || blocked(i, q)) continue;
+    const Reach r = reach(k, velocity_[i], q);
+    // A move shorter than the operator's reaction would be overshot: not worth instructing.
+    if (r.best_m2 < best && r.best_time >= lead()) {
+      best = r.best_m2;
+      out.primitive = code;
+      out.target = target;
+      out.weight = 1.0;
+      out.timed = false;
+      found = true;
+    }
+  }
+  return found;
+}
+
+void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked, PlanEvent why,
+                          const Eigen::VectorXd& q) {
+  if (c.primitive != out_.instructed) {
+    replaced_ = out_.instructed;
+    replaced_at_ = now_;
+    awaiting_response_ = true;
+  }
+  out_.instructed = c.primitive;
+  out_.event = why;
   out_.ranked.clear();
-  for (int r = 0; r < 3 && r < np; ++r) {
+  double total = 0.0;
+  for (const Candidate& r : ranked) total += r.weight;
+  out_.confidence = total > 0.0 ? c.weight / total : 1.0;
+  out_.ranked.push_back(c.primitive);
+  for (const Candidate& r : ranked) {
+    if (out_.ranked.size() >= 3) break;
+    if (r.primitive != c.primitive) out_.ranked.push_back(r.primitive);
+  }
+  InstructionTarget& t = out_.target;
+  t.subgoal = c.target;
+  t.object = policy_.subgoals[static_cast<std::size_t>(c.target)].object;
+  t.pose = policy_.subgoals[static_cast<std::size_t>(c.target)].mean;
+  t.timed = c.timed;
+  until_ = now_ + c.duration;
+  since_ = now_;
+  start_distance_ = std::sqrt(
+      mahalanobis2(static_cast<std::size_t>(c.target), robot_.forward_kinematics(q)));
+  adopted_checked_ = false;
+  fill_next();
+}
+
+void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
+                           const Eigen::VectorXd& q) {
+  from_ = from;
+  plan_prev_ = prev;
+  std::vector<Candidate> cands;
+  candidates_at(from, prev, q, -1, cands);
+  if (!cands.empty()) {
+    instruct(cands.front(), cands, why, q);
+    return;
+  }
+  // Nothing the experts did here helps from this state: close the distance to the subgoals that
+  // Pi says follow this one, most likely first.
+  const Eigen::MatrixXd pi = policy_.subgoal_transitions();
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
+    if (k != from) order.push_back(k);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return pi(static_cast<Eigen::Index>(from), static_cast<Eigen::Index>(a)) >
+           pi(static_cast<Eigen::Index>(from), static_cast<Eigen::Index>(b));
+  });
+  const Pose pose = robot_.forward_kinematics(q);
+  for (const std::size_t k : order) {
+    if (mahalanobis2(k, pose) <= policy_.params.guidance.arrive_mahalanobis2) continue;
+    Candidate c;
+    if (closed_loop(static_cast<int>(k), q, c)) {
+      instruct(c, std::span<const Candidate>(&c, 1), why, q);
+      return;
+    }
+  }
+  // No motion brings the machine closer to any subgoal: hold, and look again after a while.
+  Candidate hold;
+  hold.primitive = still_;
+  hold.target = static_cast<int>(from);
+  hold.timed = true;
+  hold.duration = policy_.params.guidance.min_hold;
+  hold.weight = 1.0;
+  instruct(hold, std::span<const Candidate>(&hold, 1), why, q);
+}
+
+void Instructor::replan_toward_target(PlanEvent why, const Eigen::VectorXd& q) {
+  const int target = out_.target.subgoal;
+  std::vector<Candidate> cands;
+  candidates_at(from_, plan_prev_, q, target, cands);
+  if (!cands.empty()) {
+    instruct(cands.front(), cands, why, q);
+    return;
+  }
+  Candidate c;
+  if (closed_loop(target, q, c)) {
+    instruct(c, std::span<const Candidate>(&c, 1), why, q);
+    return;
+  }
+  // Nothing brings the machine closer: this is as near as it gets, so the target counts as
+  // reached and the plan moves on.
+  plan_from(static_cast<std::size_t>(target), out_.instructed, PlanEvent::kArrived, q);
+}
+
+void Instructor::fill_next() {
+  out_.next_ranked.clear();
+  const auto k = static_cast<std::size_t>(out_.target.subgoal);
+  Eigen::VectorXd probs = next_probabilities(k, out_.instructed);
+  // Only what the plan would instruct there: moves, and holds long enough.
+  Eigen::VectorXd usable = Eigen::VectorXd::Constant(probs.size(), -1.0);
+  for (std::size_t e = edge_begin_[k]; e < edge_begin_[k + 1]; ++e) {
+    const SubgoalEdge& edge = policy_.edges[e];
+    const bool ok =
+        edge.primitive != still_ || edge.duration_mean >= policy_.params.guidance.min_hold;
+    const auto i = static_cast<Eigen::Index>(*policy_.primitive_index(edge.primitive));
+    if (ok && edge.primitive != out_.instructed) usable[i] = probs[i];
+  }
+  for (int r = 0; r < 3; ++r) {
     Eigen::Index best = -1;
-    for (Eigen::Index i = 0; i < np; ++i) {
-      if (probs[i] < 0.0) continue;
-      if (best < 0 || probs[i] > probs[best]) best = i;
+    for (Eigen::Index i = 0; i < usable.size(); ++i) {
+      if (usable[i] >= 0.0 && (best < 0 || usable[i] > usable[best])) best = i;
     }
     if (best < 0) break;
-    out_.ranked.push_back(policy_.primitives[static_cast<std::size_t>(best)].code);
-    if (r == 0) out_.confidence = probs[best];
-    probs[best] = -1.0;
+    out_.next_ranked.push_back(policy_.primitives[static_cast<std::size_t>(best)].code);
+    usable[best] = -1.0;
   }
-  if (!out_.ranked.empty()) out_.instructed = out_.ranked.front();
 }
 
-void Instructor::fill_outputs() {
-  const auto idx = policy_.primitive_index(out_.instructed);
-  for (std::size_t j = 0; j < robot_.dof(); ++j) {
-    const Motion m = primitive_motion(out_.instructed, j);
-    double v = 0.0;
-    if (m != Motion::kStationary) {
-      const double sign = m == Motion::kPositive ? 1.0 : -1.0;
-      // theta's mean speed, never with the wrong sign, never slower than the motion floor.
-      const double floor_speed =
-          policy_.params.segmentation.min_motion_fraction * robot_.joints[j].max_velocity;
-      const double mean = idx ? policy_.primitives[*idx].velocity_mean[static_cast<Eigen::Index>(j)]
-                              : sign * floor_speed;
-      v = sign * std::max(std::abs(mean), floor_speed);
+void Instructor::fill_forecast() {
+  out_.forecast.clear();
+  const auto k = static_cast<std::size_t>(out_.subgoal);
+  // The operator's previous primitive: what they do now; when they hold still, what they did
+  // before stopping.
+  PrimitiveCode prev = current_;
+  if (!has_data(k, prev) && current_ == still_ && has_data(k, previous_)) prev = previous_;
+  Eigen::VectorXd probs = next_probabilities(k, prev);
+  if (const auto i = policy_.primitive_index(prev)) probs[static_cast<Eigen::Index>(*i)] = -1.0;
+  for (int r = 0; r < 3; ++r) {
+    Eigen::Index best = -1;
+    for (Eigen::Index i = 0; i < probs.size(); ++i) {
+      if (probs[i] >= 0.0 && (best < 0 || probs[i] > probs[best])) best = i;
     }
-    out_.desired_velocity[static_cast<Eigen::Index>(j)] = v;
+    if (best < 0) break;
+    out_.forecast.push_back(policy_.primitives[static_cast<std::size_t>(best)].code);
+    probs[best] = -1.0;
+  }
+}
+
+void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
+  InstructionTarget& t = out_.target;
+  const auto k = static_cast<std::size_t>(t.subgoal);
+  const ObjectState d = state_in(k, pose);
+  t.offset = -d;
+  t.distance = d.head<3>().norm();
+  t.pitch_error = -d[3];
+  const double distance = std::sqrt(d.dot(inverse_cov_[k] * d));
+  const double arrive = std::sqrt(policy_.params.guidance.arrive_mahalanobis2);
+  t.progress = start_distance_ > arrive
+                   ? std::clamp((start_distance_ - distance) / (start_distance_ - arrive), 0.0, 1.0)
+                   : 1.0;
+  t.time_remaining = t.timed ? std::max(0.0, until_ - now_) : 0.0;
+
+  const auto idx = policy_.primitive_index(out_.instructed);
+  double scale = 1.0;
+  if (idx && !t.timed && distance > arrive) {
+    // Ramp down near the target: the predicted time of arrival at theta's speed, over the
+    // approach time, so that an operator who follows the bars slows down where experts do.
+    const double rate = approach_rate(k, *idx, q);  // d(m2)/dt
+    if (rate < 0.0) {
+      const double time_to_go = (distance - arrive) / (-rate / (2.0 * distance));
+      const GuidanceParams& g = policy_.params.guidance;
+      if (g.approach_time > 0.0) {
+        scale = std::clamp(time_to_go / g.approach_time, g.min_speed_fraction, 1.0);
+      }
+    }
+  }
+  if (idx) {
+    out_.desired_velocity = velocity_[*idx] * scale;
+  } else {
+    out_.desired_velocity.setZero();
   }
   for (std::size_t a = 0; a < pattern_->axes.size(); ++a) {
     const StickAxis& ax = pattern_->axes[a];
@@ -121,35 +489,50 @@ void Instructor::fill_outputs() {
   }
 }
 
-const Instruction& Instructor::step(double time, const double* velocity, const Pose& pose) {
+const Instruction& Instructor::step(double time, const double* position, const double* velocity) {
   if (objects_.empty() && !policy_.object_names.empty()) {
     throw std::logic_error("Instructor::step before reset(objects)");
   }
   const PrimitiveCode before = out_.instructed;
   const bool had_instruction = started_;
+  now_ = time;
   out_.time = time;
   out_.raw = classifier_.classify(velocity);
+  const Eigen::Map<const Eigen::VectorXd> qmap(position, static_cast<Eigen::Index>(robot_.dof()));
+  const Eigen::VectorXd q = qmap;
+  const Pose pose = robot_.forward_kinematics(q);
 
   // Debounce: a primitive is accepted once it has lasted min_duration (k samples last k periods).
   bool current_changed = false;
   if (!have_current_) {
     candidate_ = current_ = out_.raw;
-    candidate_since_ = time;
+    candidate_samples_ = 1;
+    current_since_ = time;
     have_current_ = true;
     current_changed = true;
   } else {
     if (out_.raw != candidate_) {
       candidate_ = out_.raw;
-      candidate_since_ = time;
+      candidate_samples_ = 0;
     }
-    if (candidate_ != current_ &&
-        time - candidate_since_ + sample_period_ >= policy_.params.segmentation.min_duration - 1e-9) {
+    ++candidate_samples_;
+    if (candidate_ != current_ && candidate_samples_ >= min_samples_) {
       previous_ = current_;
       current_ = candidate_;
+      current_since_ = time;
       current_changed = true;
+      adopted_checked_ = false;
     }
   }
   out_.current = current_;
+  const Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(velocity, q.size());
+  if (awaiting_response_ && out_.raw == out_.instructed) {
+    // Reaction time: from the instruction change to the first sample that shows it executed.
+    // Later than kMaxReaction it is not a response to the screen (an operator who does not
+    // follow it, or does so by chance), so it does not count.
+    if (now_ - since_ <= kMaxReaction) reaction_ += 0.3 * (now_ - since_ - reaction_);
+    awaiting_response_ = false;
+  }
 
   // Subgoal likelihoods and regions.
   int best = -1;
@@ -160,9 +543,7 @@ const Instruction& Instructor::step(double time, const double* velocity, const P
   bool active_inside = false;
   const double gate = policy_.params.gate_mahalanobis2;
   for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
-    const Subgoal& g = policy_.subgoals[k];
-    const ObjectState d = to_object_frame(pose, objects_[g.object].position) - g.mean;
-    const double m2 = d.dot(inverse_cov_[k] * d);
+    const double m2 = mahalanobis2(k, pose);
     const double ll = log_norm_[k] - 0.5 * m2;
     if (ll > best_ll) {
       best_ll = ll;
@@ -177,49 +558,96 @@ const Instruction& Instructor::step(double time, const double* velocity, const P
       active_inside = m2 <= gate;
     }
   }
-  const int previous_active = active_;
   if (active_ >= 0 && active_inside) {
     if (best_in >= 0 && best_in != active_ && best_in_ll > active_ll + kHysteresis) active_ = best_in;
   } else {
     active_ = best_in;
   }
+  const int previous_subgoal = out_.subgoal;
   out_.subgoal = active_ >= 0 ? active_ : best;
   out_.in_region = active_ >= 0;
+  if (current_changed || out_.subgoal != previous_subgoal) fill_forecast();
 
-  // Decisions happen on entering a subgoal region, or when the operator's primitive changes
-  // inside one; in between the instruction holds (see docs/algorithms.md).
-  if (!started_) {
-    if (out_.subgoal >= 0) decide(static_cast<std::size_t>(out_.subgoal));
-    if (out_.ranked.empty()) out_.instructed = policy_.primitives.front().code;
-    started_ = true;
-  } else if (active_ >= 0 && (active_ != previous_active || current_changed)) {
-    decide(static_cast<std::size_t>(active_));
-  } else if (active_ < 0 && current_changed && current_ != out_.instructed) {
-    decide(static_cast<std::size_t>(best));
-  }
-
-  // Erroneous action: judged when the operator's primitive changes, held while it lasts.
-  const PrimitiveCode still = stationary_primitive(policy_.dof);
+  // Erroneous action: judged when the operator's primitive changes, against the instruction the
+  // operator was looking at (the one in force before this sample), held while it lasts.
   if (current_changed) {
     out_.erroneous = false;
-    if (current_ != out_.instructed && current_ != still && out_.subgoal >= 0) {
+    if (had_instruction && current_ != out_.instructed && current_ != still_) {
       const auto c = policy_.primitive_index(current_);
       if (!c) {
         out_.erroneous = true;  // no expert ever executed it: probability zero
       } else if (const auto p = policy_.primitive_index(previous_)) {
-        const auto& counts = policy_.transition_counts[static_cast<std::size_t>(out_.subgoal)];
+        const auto k = static_cast<std::size_t>(out_.subgoal);
+        const auto& counts = policy_.transition_counts[k];
         if (counts.row(static_cast<Eigen::Index>(*p)).sum() > 0.0) {
-          out_.erroneous = pi_[static_cast<std::size_t>(out_.subgoal)](
-                               static_cast<Eigen::Index>(*p), static_cast<Eigen::Index>(*c)) <
+          out_.erroneous = pi_[k](static_cast<Eigen::Index>(*p), static_cast<Eigen::Index>(*c)) <
                            policy_.params.error_probability;
         }
       }
     }
   }
+
+  // The plan: do `instructed` until the target is reached (docs/algorithms.md, section 4).
+  const GuidanceParams& g = policy_.params.guidance;
+  if (!started_) {
+    plan_from(static_cast<std::size_t>(best), 0, PlanEvent::kStart, q);
+    started_ = true;
+  } else if (out_.target.timed) {
+    if (time >= until_ - 1e-9) {
+      plan_from(from_, out_.instructed, PlanEvent::kTimeUp, q);
+    } else if (out_.instructed != still_ &&
+               blocked(*policy_.primitive_index(out_.instructed), q)) {
+      plan_from(from_, out_.instructed, PlanEvent::kBlocked, q);
+    }
+  } else {
+    const auto target = static_cast<std::size_t>(out_.target.subgoal);
+    const auto idx = *policy_.primitive_index(out_.instructed);
+    const double m2 = mahalanobis2(target, pose);
+    const bool is_blocked = blocked(idx, q);
+    // Anticipation: the next instruction is due once the machine, moving on as it does now,
+    // enters the target region within the operator's reaction time (it shows on the screen when
+    // they get there); likewise the instructed motion has done what it can once its closest
+    // approach is that near.
+    const Reach ahead = reach(target, v, q);
+    const bool anticipated = ahead.enter_time <= lead();
+    const bool no_progress = !is_blocked && reach(target, velocity_[idx], q).best_time <= lead();
+    if (m2 <= g.arrive_mahalanobis2) {
+      plan_from(target, out_.instructed, PlanEvent::kArrived, q);
+    } else if (anticipated) {
+      // Plan from where the operator will be when they act on the next instruction.
+      plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.enter_time));
+    } else if (is_blocked) {
+      replan_toward_target(PlanEvent::kBlocked, q);
+    } else if (no_progress) {
+      replan_toward_target(PlanEvent::kNoProgress, q);
+    } else if (!adopted_checked_ && current_ != out_.instructed && current_ != still_ &&
+               current_since_ >= since_ && time - current_since_ >= g.adopt_time - 1e-9) {
+      // The operator does something else, on purpose (it has lasted): if experts make that move
+      // here too and it leads somewhere from this state, the plan follows the operator.
+      adopted_checked_ = true;
+      const std::size_t here = active_ >= 0 ? static_cast<std::size_t>(active_) : from_;
+      const auto c = policy_.primitive_index(current_);
+      if (c && !excluded(current_) &&
+          next_probabilities(here, previous_)[static_cast<Eigen::Index>(*c)] >=
+              policy_.params.error_probability) {
+        std::vector<Candidate> cands;
+        candidates_at(here, previous_, q, -1, cands, true);
+        const auto own = std::find_if(cands.begin(), cands.end(), [&](const Candidate& x) {
+          return x.primitive == current_;
+        });
+        if (own != cands.end()) {
+          from_ = here;
+          plan_prev_ = previous_;
+          instruct(*own, cands, PlanEvent::kAdopted, q);
+        }
+      }
+    }
+  }
+
   if (current_ == out_.instructed) out_.erroneous = false;
   out_.operator_matches = current_ == out_.instructed;
   out_.changed = had_instruction && out_.instructed != before;
-  fill_outputs();
+  fill_outputs(q, pose);
   return out_;
 }
 

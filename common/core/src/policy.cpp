@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <map>
 #include <stdexcept>
+#include <tuple>
 
 namespace coteach {
 
@@ -193,6 +194,8 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
   p.subgoal_start_counts = Eigen::VectorXd::Zero(k);
   p.transition_counts.assign(static_cast<std::size_t>(k), Eigen::MatrixXd::Zero(np, np));
   p.global_counts = Eigen::MatrixXd::Zero(np, np);
+  // Edges keyed by (from, primitive string, to) so that their order is the file's order.
+  std::map<std::tuple<std::size_t, std::string, std::size_t>, SubgoalEdge> edges;
   std::size_t at = 0;
   for (const auto& d : demos) {
     const auto& segs = d.segments;
@@ -204,11 +207,25 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
       const int z0 = dp.assignment[base + i];
       const int z1 = dp.assignment[base + i + 1];
       if (z0 != z1) p.subgoal_counts(z0, z1) += 1.0;
+      const auto from = static_cast<std::size_t>(z0), to = static_cast<std::size_t>(z1);
+      SubgoalEdge& e =
+          edges[{from, primitive_to_string(segs[i].primitive, dof), to}];
+      const double duration = segs[i].end_time - segs[i].start_time;
+      e.from = from;
+      e.to = to;
+      e.primitive = segs[i].primitive;
+      e.duration_mean += duration;  // a sum until divided below
+      e.duration_max = std::max(e.duration_max, duration);
+      ++e.count;
       const auto a = static_cast<Eigen::Index>(index[segs[i].primitive]);
       const auto b = static_cast<Eigen::Index>(index[segs[i + 1].primitive]);
       p.transition_counts[static_cast<std::size_t>(z1)](a, b) += 1.0;
       p.global_counts(a, b) += 1.0;
     }
+  }
+  for (auto& [key, e] : edges) {
+    e.duration_mean /= static_cast<double>(e.count);
+    p.edges.push_back(e);
   }
   if (report) {
     report->segments.clear();

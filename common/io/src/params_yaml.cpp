@@ -36,6 +36,7 @@ constexpr Range kFraction{0.0, false, 1.0, true};
 constexpr Range kPositive{0.0, true, kInf, true};
 constexpr Range kNonNegative{0.0, false, kInf, true};
 constexpr Range kProbability{0.0, false, 1.0, false};
+constexpr Range kUnitInterval{0.0, true, 1.0, false};
 
 void check(const std::string& source, const std::string& field, double v, const Range& range) {
   if (!range.contains(v)) {
@@ -89,6 +90,15 @@ void write_params(std::string& out, const PolicyParams& q, int indent) {
   out += i0 + "smoothing: " + format_double(q.smoothing) + "\n";
   out += i0 + "error_probability: " + format_double(q.error_probability) + "\n";
   out += i0 + "gate_mahalanobis2: " + format_double(q.gate_mahalanobis2) + "\n";
+  const GuidanceParams& g = q.guidance;
+  out += i0 + "guidance:\n";
+  out += i1 + "arrive_mahalanobis2: " + format_double(g.arrive_mahalanobis2) + "\n";
+  out += i1 + "approach_time: " + format_double(g.approach_time) + "\n";
+  out += i1 + "min_speed_fraction: " + format_double(g.min_speed_fraction) + "\n";
+  out += i1 + "min_hold: " + format_double(g.min_hold) + "\n";
+  out += i1 + "reversal_window: " + format_double(g.reversal_window) + "\n";
+  out += i1 + "adopt_time: " + format_double(g.adopt_time) + "\n";
+  out += i1 + "reaction_prior: " + format_double(g.reaction_prior) + "\n";
 }
 
 PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
@@ -101,7 +111,8 @@ PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
       r.check_keys(m, {}, k);
     }
   };
-  keys(map, {"segmentation", "dpmirl", "smoothing", "error_probability", "gate_mahalanobis2"});
+  keys(map, {"segmentation", "dpmirl", "smoothing", "error_probability", "gate_mahalanobis2",
+             "guidance"});
   if (const auto seg = pr.node(map, "segmentation")) {
     keys(*seg, {"eta", "min_duration", "min_motion_fraction", "max_iterations"});
     pr.number(*seg, "eta", kEta, p.segmentation.eta);
@@ -126,6 +137,18 @@ PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
   pr.number(map, "smoothing", kNonNegative, p.smoothing);
   pr.number(map, "error_probability", kProbability, p.error_probability);
   pr.number(map, "gate_mahalanobis2", kPositive, p.gate_mahalanobis2);
+  if (const auto g = pr.node(map, "guidance")) {
+    keys(*g, {"arrive_mahalanobis2", "approach_time", "min_speed_fraction", "min_hold",
+              "reversal_window", "adopt_time", "reaction_prior"});
+    GuidanceParams& q = p.guidance;
+    pr.number(*g, "arrive_mahalanobis2", kPositive, q.arrive_mahalanobis2);
+    pr.number(*g, "approach_time", kNonNegative, q.approach_time);
+    pr.number(*g, "min_speed_fraction", kUnitInterval, q.min_speed_fraction);
+    pr.number(*g, "min_hold", kNonNegative, q.min_hold);
+    pr.number(*g, "reversal_window", kNonNegative, q.reversal_window);
+    pr.number(*g, "adopt_time", kNonNegative, q.adopt_time);
+    pr.number(*g, "reaction_prior", kNonNegative, q.reaction_prior);
+  }
   return p;
 }
 
@@ -159,6 +182,14 @@ void validate_policy_params(const PolicyParams& p, const std::string& source) {
   check(source, "smoothing", p.smoothing, detail::kNonNegative);
   check(source, "error_probability", p.error_probability, detail::kProbability);
   check(source, "gate_mahalanobis2", p.gate_mahalanobis2, detail::kPositive);
+  const GuidanceParams& g = p.guidance;
+  check(source, "guidance.arrive_mahalanobis2", g.arrive_mahalanobis2, detail::kPositive);
+  check(source, "guidance.approach_time", g.approach_time, detail::kNonNegative);
+  check(source, "guidance.min_speed_fraction", g.min_speed_fraction, detail::kUnitInterval);
+  check(source, "guidance.min_hold", g.min_hold, detail::kNonNegative);
+  check(source, "guidance.reversal_window", g.reversal_window, detail::kNonNegative);
+  check(source, "guidance.adopt_time", g.adopt_time, detail::kNonNegative);
+  check(source, "guidance.reaction_prior", g.reaction_prior, detail::kNonNegative);
 }
 
 }  // namespace coteach::io

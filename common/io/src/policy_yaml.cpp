@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "coteach/io/atomic_file.hpp"
 #include "coteach/io/error.hpp"
@@ -108,6 +109,14 @@ std::string body_to_yaml(const InstructionPolicy& p) {
     write_matrix(out, 4, "probabilities", p.primitive_transitions(k));
   }
   write_matrix(out, 0, "global_counts", p.global_counts);
+  out += p.edges.empty() ? "edges: []\n" : "edges:\n";
+  for (const SubgoalEdge& e : p.edges) {
+    out += "  - {from: " + std::to_string(e.from) + ", primitive: \"" +
+           primitive_to_string(e.primitive, p.dof) + "\", to: " + std::to_string(e.to) +
+           ", count: " + std::to_string(e.count) +
+           ", duration_mean: " + format_double(e.duration_mean) +
+           ", duration_max: " + format_double(e.duration_max) + "}\n";
+  }
   return out;
 }
 
@@ -296,6 +305,11 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
   // Schema first: a robot file or manifest given by mistake gets a message that says so.
   const auto schema = r.find(root, "schema");
   if (!schema) r.fail(root.line, "schema", "missing: this is not a coteach policy file");
+  if (r.string(*schema) == "coteach-policy/1") {
+    r.fail(*schema, std::string("schema 'coteach-policy/1' predates the subgoal edges that the "
+                                "goal-directed instructions need (expected ") +
+                        kPolicySchema + "): retrain the policy with `coteach train`");
+  }
   if (r.string(*schema) != kPolicySchema) {
     r.fail(*schema,
            "unsupported schema '" + schema->node.Scalar() + "' (expected " + kPolicySchema + ")");
@@ -306,7 +320,8 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
 
   r.check_keys(root, {"schema", "robot", "objects", "params", "training", "segmentation",
                       "subgoals", "primitives", "subgoal_counts", "subgoal_start_counts",
-                      "subgoal_transitions", "transitions", "global_counts", "content_hash"});
+                      "subgoal_transitions", "transitions", "global_counts", "edges",
+                      "content_hash"});
 
   InstructionPolicy p;
 
@@ -476,6 +491,43 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
     p.transition_counts.push_back(std::move(counts));
   }
   p.global_counts = read_counts(r, r.get(root, "global_counts"), p_count, p_count);
+
+  const Node edges = r.get(root, "edges");
+  const std::size_t e_count = r.size(edges);
+  std::tuple<std::size_t, std::string, std::size_t> previous_key;
+  for (std::size_t i = 0; i < e_count; ++i) {
+    const Node item = r.at(edges, i);
+    r.check_keys(item, {"from", "primitive", "to", "count", "duration_mean", "duration_max"});
+    SubgoalEdge e;
+    for (auto [key, field] : {std::pair{"from", &e.from}, std::pair{"to", &e.to}}) {
+      const Node n = r.get(item, key);
+      *field = r.count(n);
+      if (*field >= k_count) {
+        r.fail(n, "must be a subgoal index below " + std::to_string(k_count));
+      }
+    }
+    const Node code = r.get(item, "primitive");
+    const std::string text_code = r.string(code);
+    try {
+      e.primitive = primitive_from_string(text_code, dof);
+    } catch (const std::invalid_argument& ex) {
+      r.fail(code, ex.what());
+    }
+    if (!p.primitive_index(e.primitive)) r.fail(code, "'" + text_code + "' is not a primitive");
+    const Node count = r.get(item, "count");
+    e.count = r.count(count);
+    if (e.count == 0) r.fail(count, "must be at least 1");
+    e.duration_mean = read_range(r, r.get(item, "duration_mean"), 0.0, false, kInf, true);
+    const Node longest = r.get(item, "duration_max");
+    e.duration_max = read_range(r, longest, 0.0, false, kInf, true);
+    if (e.duration_max < e.duration_mean) r.fail(longest, "must be at least duration_mean");
+    std::tuple<std::size_t, std::string, std::size_t> key{e.from, text_code, e.to};
+    if (i > 0 && !(previous_key < key)) {
+      r.fail(item, "edges must be sorted by (from, primitive, to) without duplicates");
+    }
+    previous_key = std::move(key);
+    p.edges.push_back(e);
+  }
   return p;
 }
 

@@ -59,7 +59,7 @@ Session run_session(const RobotModel& robot, Instructor& instructor, sim::Excava
       velocity[j] =
           plant.velocity()[static_cast<Eigen::Index>(j)] + config.velocity_noise * sensor.normal();
     }
-    last = &instructor.step(plant.time(), velocity.data(), plant.pose());
+    last = &instructor.step(plant.time(), plant.position().data(), velocity.data());
     SampleRecord r;
     r.time = plant.time();
     r.current = last->current;

@@ -16,7 +16,12 @@ struct TopKAccuracy {
 };
 
 struct EvaluationResult {
-  TopKAccuracy policy;    ///< the Instructor's instruction on the last sample before a boundary
+  /// The Instructor's forecast (pi(X_k) after the expert's current primitive) on the last sample
+  /// before a boundary: the learned model's next-primitive prediction.
+  TopKAccuracy policy;
+  /// The goal-directed plan's own next step there (predicted_next): the instruction, or what
+  /// follows it. Pauses are never instructed, so boundaries into a pause always miss.
+  TopKAccuracy plan;
   TopKAccuracy baseline;  ///< one global primitive transition matrix, no subgoals
 };
 

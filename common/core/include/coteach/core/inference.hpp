@@ -1,8 +1,11 @@
 #pragma once
 // Causal, per-sample inference: the same code serves the offline `coteach instruct`, the policy
-// server and the simulated study. Not thread-safe; one Instructor per live robot.
+// server, the simulated study and `coteach rehearse`. Not thread-safe; one Instructor per live
+// robot. The rules are in docs/algorithms.md, section 4.
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -11,22 +14,63 @@
 
 namespace coteach {
 
+/// Why the instruction last changed.
+enum class PlanEvent : std::uint8_t {
+  kStart = 0,      ///< first sample of an episode
+  kArrived = 1,    ///< the target subgoal was reached
+  kBlocked = 2,    ///< a joint of the instructed motion is at its limit
+  kNoProgress = 3, ///< the instructed motion no longer brings the machine closer to the target
+  kTimeUp = 4,     ///< a timed instruction (a hold, a move within a subgoal) lasted as long as
+                   ///< the experts' did
+  kAdopted = 5,    ///< the operator's own move is one experts make here: the plan follows it
+};
+const char* plan_event_name(PlanEvent e);  ///< "start", "arrived", ...
+
+/// Where the instruction leads: "do `instructed` until ...".
+struct InstructionTarget {
+  int subgoal = -1;            ///< target subgoal, -1 = none yet
+  std::size_t object = 0;      ///< its object, index into the policy's object list
+  ObjectState pose = ObjectState::Zero();  ///< target in the object's frame: x, y, z [m], pitch [rad]
+  /// Target minus current pose in the object's frame: x, y, z [m], pitch [rad] (wrapped).
+  ObjectState offset = ObjectState::Zero();
+  double distance = 0.0;       ///< [m] position still to go (object frame, Euclidean)
+  double pitch_error = 0.0;    ///< [rad] target pitch minus current pitch, wrapped to (-pi, pi]
+  double progress = 0.0;       ///< [0, 1] of the way from where this instruction started
+  /// The instruction lasts a time rather than leading to another subgoal: a hold, or a move the
+  /// experts make without leaving the subgoal (the target is then the current subgoal).
+  bool timed = false;
+  double time_remaining = 0.0; ///< [s] of a timed instruction still to go
+};
+
 struct Instruction {
   double time = 0.0;               ///< [s] of the sample it answers
   int subgoal = -1;                ///< most likely subgoal (-1 before the first sample)
   bool in_region = false;          ///< the pose lies inside that subgoal's region (gate)
   PrimitiveCode raw = 0;           ///< operator's primitive classified from this sample alone
   PrimitiveCode current = 0;       ///< operator's debounced primitive
-  PrimitiveCode instructed = 0;    ///< primitive the operator should execute
-  std::vector<PrimitiveCode> ranked;  ///< best candidates, instructed first (at most 3)
+  PrimitiveCode instructed = 0;    ///< primitive the operator should execute now
+  std::vector<PrimitiveCode> ranked;  ///< best candidates for now, instructed first (at most 3)
+  /// What follows once the target is reached: the experts' most likely moves there after
+  /// `instructed` (at most 3, best first).
+  std::vector<PrimitiveCode> next_ranked;
+  /// What an expert would do next here after the operator's current primitive (pauses
+  /// included): pi(X_k)[current] at the most likely subgoal k, at most 3, best first. The
+  /// next-primitive evaluation scores this forecast of the learned model.
+  std::vector<PrimitiveCode> forecast;
+  InstructionTarget target;
   Eigen::VectorXd desired_velocity;   ///< [rad/s] per joint, 0 for joints to hold still
   /// Per stick axis of the control pattern, deflection in [-1, 1].
   std::vector<double> joystick;
-  double confidence = 0.0;         ///< probability of `instructed` under the rule that chose it
+  double confidence = 0.0;         ///< probability of `instructed` among the feasible candidates
   bool operator_matches = false;   ///< current == instructed
   bool erroneous = false;          ///< the operator's current primitive is an erroneous action
   bool changed = false;            ///< instructed differs from the previous sample's
+  PlanEvent event = PlanEvent::kStart;  ///< why the instruction last changed
 };
+
+/// The operator's next primitive as the plan has it: the instruction when the operator is not
+/// doing it yet, else what follows it (pauses are never instructed).
+const std::vector<PrimitiveCode>& predicted_next(const Instruction& ins);
 
 class Instructor {
  public:
@@ -37,15 +81,60 @@ class Instructor {
   /// Starts a new episode in the given task configuration (objects in the policy's order).
   void reset(std::span<const TaskObject> objects);
 
-  /// One live sample: joint velocities [rad/s] (dof entries) and end-effector pose.
-  const Instruction& step(double time, const double* velocity, const Pose& pose);
+  /// One live sample: joint positions [rad] and velocities [rad/s] (dof entries each). The pose
+  /// is forward kinematics of the positions.
+  const Instruction& step(double time, const double* position, const double* velocity);
 
   const Instruction& last() const { return out_; }
   const InstructionPolicy& policy() const { return policy_; }
+  const ControlPattern& pattern() const { return *pattern_; }
 
  private:
-  void decide(std::size_t subgoal);
-  void fill_outputs();
+  struct Candidate {
+    PrimitiveCode primitive = 0;
+    int target = -1;
+    double weight = 0.0;
+    bool timed = false;
+    double duration = 0.0;  ///< [s] of a timed instruction
+  };
+
+  ObjectState state_in(std::size_t k, const Pose& pose) const;
+  double mahalanobis2(std::size_t k, const Pose& pose) const;
+  /// d/dt of the squared Mahalanobis distance to subgoal k when moving with primitive index i's
+  /// velocity from joint positions q [1/s].
+  double approach_rate(std::size_t k, std::size_t i, const Eigen::VectorXd& q) const;
+  /// Same along joint velocities v [rad/s].
+  double approach_rate(std::size_t k, const Eigen::VectorXd& v, const Eigen::VectorXd& q) const;
+  /// Where moving on with joint velocities v [rad/s] from q leads, over the look-ahead horizon
+  /// (joints stop at their limits): the closest approach to subgoal k and when it comes, and
+  /// when the arrival region is entered (infinity if never).
+  struct Reach {
+    double best_time = 0.0;   ///< [s]
+    double best_m2 = 0.0;     ///< squared Mahalanobis distance there
+    double enter_time = 0.0;  ///< [s]
+  };
+  Reach reach(std::size_t k, const Eigen::VectorXd& v, const Eigen::VectorXd& q) const;
+  bool blocked(std::size_t i, const Eigen::VectorXd& q) const;
+  /// Joint positions after moving with v [rad/s] for dt [s], stopped at the limits.
+  Eigen::VectorXd advance(const Eigen::VectorXd& q, const Eigen::VectorXd& v, double dt) const;
+  /// Row of expert probabilities of the next primitive at subgoal k after primitive `prev`
+  /// (pi(X_k)[prev], or the primitives started at k when prev has no data there).
+  Eigen::VectorXd next_probabilities(std::size_t k, PrimitiveCode prev) const;
+  /// The experts' data has transitions out of `prev` at subgoal k.
+  bool has_data(std::size_t k, PrimitiveCode prev) const;
+  void candidates_at(std::size_t from, PrimitiveCode prev, const Eigen::VectorXd& q, int only_target,
+                     std::vector<Candidate>& out, bool under_way = false) const;
+  bool closed_loop(int target, const Eigen::VectorXd& q, Candidate& out) const;
+  bool excluded(PrimitiveCode code) const;
+  /// [s] How early an instruction must come: the operator's reaction, at least one sample.
+  double lead() const { return std::max(reaction_, sample_period_); }
+  void instruct(const Candidate& c, std::span<const Candidate> ranked, PlanEvent why,
+                const Eigen::VectorXd& q);
+  void plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why, const Eigen::VectorXd& q);
+  void replan_toward_target(PlanEvent why, const Eigen::VectorXd& q);
+  void fill_next();
+  void fill_forecast();
+  void fill_outputs(const Eigen::VectorXd& q, const Pose& pose);
 
   const InstructionPolicy& policy_;
   const RobotModel& robot_;
@@ -54,18 +143,36 @@ class Instructor {
   std::vector<Eigen::MatrixXd> pi_;   // smoothed pi(k), cached
   std::vector<Eigen::Matrix4d> inverse_cov_;
   std::vector<double> log_norm_;
+  std::vector<Eigen::VectorXd> velocity_;  // [rad/s] per primitive: theta's mean with its signs
+  std::vector<std::size_t> edge_begin_;    // per subgoal: first edge index (edges sorted by from)
   std::vector<TaskObject> objects_;
+  int min_samples_ = 1;                    // debounce, in samples
   double sample_period_ = 0.04;
+  PrimitiveCode still_ = 0;
 
   // debouncer
   PrimitiveCode candidate_ = 0;
-  double candidate_since_ = 0.0;
+  int candidate_samples_ = 0;
   PrimitiveCode current_ = 0;
   PrimitiveCode previous_ = 0;        // accepted primitive before current_
+  double current_since_ = 0.0;        // [s] when current_ was accepted
   bool have_current_ = false;
   // subgoal tracking
   int active_ = -1;                   // subgoal whose region holds the pose (with hysteresis)
   bool started_ = false;
+  // plan
+  std::size_t from_ = 0;              // subgoal the plan last reached
+  PrimitiveCode plan_prev_ = 0;       // primitive that brought the plan there (0 = none)
+  double since_ = 0.0;                // [s] when the instruction started
+  double start_distance_ = 0.0;       // Mahalanobis distance to the target then
+  double until_ = 0.0;                // [s] end of a timed instruction
+  PrimitiveCode replaced_ = 0;        // the instruction before the current one
+  double replaced_at_ = -1e300;       // [s] when it was replaced
+  bool adopted_checked_ = false;      // the current operator primitive was considered for adoption
+  // The operator's reaction: time from an instruction change until their motion shows it.
+  double reaction_ = 0.0;             // [s] running estimate
+  bool awaiting_response_ = false;    // the current instruction has not been seen executed yet
+  double now_ = 0.0;
   Instruction out_;
 };
 

@@ -15,6 +15,27 @@
 
 namespace coteach {
 
+/// Run-time guidance (docs/algorithms.md, section 4): how the goal-directed instruction moves
+/// from target to target. Read by the Instructor only; training ignores it.
+struct GuidanceParams {
+  /// The target subgoal is reached inside this squared Mahalanobis radius of its Gaussian: 3.36,
+  /// the median of a 4-D Gaussian (chi-square, 4 dof), i.e. as close as the median expert.
+  double arrive_mahalanobis2 = 3.36;
+  /// [s] Within this predicted time of arrival the instructed speed ramps down linearly...
+  double approach_time = 0.3;
+  /// ...but never below this fraction of theta's mean speed (slower motions are not recognised).
+  double min_speed_fraction = 0.35;
+  /// [s] Expert holds shorter than this are hesitations and are not instructed.
+  double min_hold = 0.5;
+  /// [s] An instruction that was just replaced is not given again within this time (no A-B-A).
+  double reversal_window = 0.5;
+  /// [s] An operator's own move that experts also make here is adopted after lasting this long.
+  double adopt_time = 0.2;
+  /// [s] Prior of the operator's reaction time (instruction change to visible motion), until
+  /// measured; the next instruction is given this long before the target is predicted reached.
+  double reaction_prior = 0.2;
+};
+
 struct PolicyParams {
   SegmentationParams segmentation;
   DpmirlParams dpmirl;
@@ -26,6 +47,7 @@ struct PolicyParams {
   /// covariances come from the experts' tight clusters; live operators stray much further
   /// (docs/algorithms.md, "Choice of the region radius").
   double gate_mahalanobis2 = 100.0;
+  GuidanceParams guidance;
 };
 
 /// theta: diagonal Gaussian over joint velocities [rad/s] of the samples of one primitive.
@@ -35,6 +57,19 @@ struct PrimitiveInfo {
   std::size_t samples = 0;         ///< training samples in those segments
   Eigen::VectorXd velocity_mean;   ///< [rad/s] per joint
   Eigen::VectorXd velocity_variance;  ///< [(rad/s)^2] per joint
+};
+
+/// One kind of expert move between subgoals: segments with this primitive that started in
+/// subgoal `from` and were followed by a segment that started in subgoal `to` (== from for holds
+/// and moves too short to leave the subgoal). The run-time instruction's "until": do `primitive`
+/// until you reach `to`.
+struct SubgoalEdge {
+  std::size_t from = 0;
+  PrimitiveCode primitive = 0;
+  std::size_t to = 0;
+  std::size_t count = 0;       ///< training segments
+  double duration_mean = 0.0;  ///< [s] mean duration of those segments
+  double duration_max = 0.0;   ///< [s] longest of them
 };
 
 struct TrainingSummary {
@@ -59,6 +94,9 @@ struct InstructionPolicy {
   /// starts in subgoal k.
   std::vector<Eigen::MatrixXd> transition_counts;
   Eigen::MatrixXd global_counts;            ///< P x P, all consecutive segments (baseline)
+  /// Expert moves between subgoals, sorted by (from, primitive string, to); every segment that
+  /// has a successor in its demo counts once.
+  std::vector<SubgoalEdge> edges;
   TrainingSummary summary;
 
   std::size_t subgoal_count() const { return subgoals.size(); }

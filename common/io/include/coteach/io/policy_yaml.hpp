@@ -10,7 +10,7 @@
 
 namespace coteach::io {
 
-inline constexpr const char* kPolicySchema = "coteach-policy/1";
+inline constexpr const char* kPolicySchema = "coteach-policy/2";
 
 /// Complete policy text, ending with the line "content_hash: <hex>\n". Numbers are written in
 /// their shortest exact form, so parse_policy reproduces every double bit for bit.

@@ -1,0 +1,180 @@
+#include "rehearse_command.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "coteach/io/atomic_file.hpp"
+#include "coteach/io/error.hpp"
+#include "coteach/io/manifest.hpp"
+#include "coteach/io/policy_yaml.hpp"
+#include "coteach/io/robot_yaml.hpp"
+#include "coteach/sim/scripted_expert.hpp"
+#include "coteach/study/study.hpp"
+
+namespace coteach::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+nlohmann::ordered_json number_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+}  // namespace
+
+RehearseCommand::RehearseCommand(CLI::App& app) {
+  cmd_ = app.add_subcommand(
+      "rehearse",
+      "a pure follower (sticks = the instructed deflections, acted on late) works the simulated "
+      "plant in novel placements: does following the screen load the truck?");
+  cmd_->add_option("policy", policy_, "policy file")->required()->check(CLI::ExistingFile);
+  cmd_->add_option("--robot", robot_, "robot description (default: config/robots/excavator.yaml)")
+      ->check(CLI::ExistingFile);
+  cmd_->add_option("--placements", config_.placements, "novel task placements")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}));
+  cmd_->add_option("--cycles", config_.cycles, "truck-loading cycles asked per placement")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1000}));
+  cmd_->add_option("--reaction", config_.reaction,
+                   "[s] the follower acts on each instruction this late (at least one sample)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
+  cmd_->add_option("--seed", config_.seed, "seed of the placements and sensor noise")
+      ->capture_default_str();
+  cmd_->add_option("--pattern", config_.pattern, "control pattern of the sticks")
+      ->capture_default_str();
+  cmd_->add_option("--demos", demos_,
+                   "manifest of the demonstrations the policy was trained on: their mean cycle "
+                   "is the reference (default: the scripted experts' default demos)")
+      ->check(CLI::ExistingFile);
+  cmd_->add_option("--trace", trace_,
+                   "write every sample (time, joints, sticks, instruction, target, events) as "
+                   "CSV to this file");
+  cmd_->add_flag("--json", json_, "print JSON");
+}
+
+bool RehearseCommand::selected() const { return cmd_->parsed(); }
+
+int RehearseCommand::run() {
+  const fs::path robot_path =
+      robot_.empty() ? config_dir() / "robots" / "excavator.yaml" : fs::path(robot_);
+  const RobotModel robot = io::load_robot(robot_path);
+  const InstructionPolicy policy = io::load_policy(policy_, &robot);
+  if (!robot.find_pattern(config_.pattern)) {
+    throw io::InputError("--pattern", 0, "pattern",
+                         "robot '" + robot.name + "' has no control pattern '" +
+                             config_.pattern + "'");
+  }
+  const study::RehearsalWorld world = study::truck_world(robot, sim::PlantParams{});
+
+  std::vector<Demonstration> demos;
+  std::string reference;
+  if (!demos_.empty()) {
+    const io::Dataset ds = io::load_dataset(demos_);
+    demos = ds.demos;
+    reference = demos_;
+  } else {
+    const study::StudyConfig defaults;
+    sim::SimOptions options;
+    options.demos = defaults.demos;
+    options.cycles = defaults.demo_cycles;
+    options.seed = defaults.demo_seed;
+    for (const auto& d : sim::simulate_truck_loading(robot, options).demos) demos.push_back(d.demo);
+    reference = "scripted experts (" + std::to_string(options.demos) + " demos, seed " +
+                std::to_string(options.seed) + ")";
+  }
+  const double expert = study::demo_cycle_time(world, robot, demos, config_.pattern);
+
+  std::string trace_text;
+  std::function<void(const study::RehearsalSample&)> trace;
+  if (!trace_.empty()) {
+    trace_text = "placement,time,q,sticks,current,instructed,event,target,distance,pitch_error,"
+                 "progress,offset,plant_event\n";
+    trace = [&](const study::RehearsalSample& s) {
+      const Instruction& ins = *s.instruction;
+      auto join = [](auto begin, auto end) {
+        std::string out;
+        for (auto it = begin; it != end; ++it) {
+          char buf[32];
+          std::snprintf(buf, sizeof buf, "%s%.4f", out.empty() ? "" : " ", *it);
+          out += buf;
+        }
+        return out;
+      };
+      static const char* kEvents[] = {"", "pickup", "dump", "spill"};
+      char line[512];
+      std::snprintf(line, sizeof line, "%zu,%.2f,%s,%s,%s,%s,%s,%d,%.4f,%.4f,%.3f,%s,%s\n",
+                    s.placement, s.time,
+                    join(s.position->data(), s.position->data() + s.position->size()).c_str(),
+                    join(s.sticks->begin(), s.sticks->end()).c_str(),
+                    primitive_to_string(ins.current, robot.dof()).c_str(),
+                    primitive_to_string(ins.instructed, robot.dof()).c_str(),
+                    plan_event_name(ins.event), ins.target.subgoal, ins.target.distance,
+                    ins.target.pitch_error, ins.target.progress,
+                    join(ins.target.offset.data(), ins.target.offset.data() + 4).c_str(),
+                    kEvents[static_cast<int>(s.event)]);
+      trace_text += line;
+    };
+  }
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  const study::RehearsalResult r = study::rehearse(
+      robot, policy, world, config_, expert, [tty](std::size_t done, std::size_t total) {
+        if (tty) {
+          std::fprintf(stderr, "\rrehearse: placement %zu/%zu", done, total);
+          if (done == total) std::fprintf(stderr, "\n");
+        } else if (done % 10 == 0 || done == total) {
+          std::fprintf(stderr, "rehearse: placement %zu/%zu\n", done, total);
+        }
+      }, trace);
+  if (!trace_.empty()) io::write_file_atomic(trace_, trace_text);
+
+  nlohmann::ordered_json j;
+  j["policy"] = policy_;
+  j["placements"] = config_.placements;
+  j["cycles_per_placement"] = config_.cycles;
+  j["reaction_s"] = config_.reaction;
+  j["seed"] = config_.seed;
+  j["cycles_asked"] = r.cycles_asked;
+  j["cycles_done"] = r.cycles_done;
+  j["completion"] = r.completion;
+  j["mean_cycle_time_s"] = number_or_null(r.mean_cycle_time);
+  j["expert_cycle_time_s"] = number_or_null(r.expert_cycle_time);
+  j["expert_reference"] = reference;
+  j["cycle_time_ratio"] = number_or_null(r.cycle_ratio);
+  j["loads"] = r.pickups;
+  j["dumps"] = r.dumps;
+  j["spills"] = r.spills;
+  j["spills_per_load"] = r.spills_per_load;
+  j["dump_height_m"] = number_or_null(r.dump_height);
+  j["instruction_changes_per_min"] = r.changes_per_minute;
+  j["reversals_per_min"] = r.reversals_per_minute;
+  j["longest_standstill_s"] = r.longest_still;
+  j["longest_expert_hold_s"] = r.longest_expert_hold;
+  j["simulated_time_s"] = r.simulated_time;
+  if (json_) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("completion            %zu / %zu cycles (%.1f %%)\n", r.cycles_done, r.cycles_asked,
+              100.0 * r.completion);
+  std::printf("mean cycle            %.2f s (experts %.2f s, ratio %.2f)\n", r.mean_cycle_time,
+              r.expert_cycle_time, r.cycle_ratio);
+  std::printf("spills                %zu of %zu loads (%.1f %%)\n", r.spills, r.pickups,
+              100.0 * r.spills_per_load);
+  std::printf("dump height           %.3f m\n", r.dump_height);
+  std::printf("instruction changes   %.1f per min\n", r.changes_per_minute);
+  std::printf("reversals (< %.1f s)   %.2f per min\n", config_.reversal_window,
+              r.reversals_per_minute);
+  std::printf("longest stand-still   %.2f s (longest expert hold %.2f s)\n", r.longest_still,
+              r.longest_expert_hold);
+  return 0;
+}
+
+}  // namespace coteach::cli

@@ -1,0 +1,310 @@
+// The goal-directed instruction (docs/algorithms.md, section 4) on small hand-made cases: a
+// 2-joint robot sweeping between two objects, driven by a follower that does exactly what the
+// screen says.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <deque>
+
+#include "core_fixtures.hpp"
+#include "coteach/core/inference.hpp"
+#include "coteach/core/policy.hpp"
+
+namespace coteach {
+namespace {
+
+PrimitiveCode code(const char* text) { return primitive_from_string(text, 2); }
+
+InstructionPolicy sweep_policy(const RobotModel& robot, int pause_at_b = 0) {
+  std::vector<Demonstration> demos{test::sweep_demo(robot, 4, pause_at_b),
+                                   test::sweep_demo(robot, 4, pause_at_b)};
+  PolicyParams params;
+  params.dpmirl.lambda = 0.002;
+  return train_policy(robot, demos, params);
+}
+
+struct FollowerRun {
+  std::vector<Instruction> log;    // one per sample
+  std::vector<Eigen::VectorXd> q;  // joint positions [rad] per sample
+};
+
+// The pure follower: sticks = the instructed deflections `delay` samples late; every joint
+// integrates sign * deflection * max_velocity, stopping at its limits (no lag, no noise).
+FollowerRun follow(const InstructionPolicy& policy, const RobotModel& robot,
+           const std::vector<TaskObject>& objects, Eigen::VectorXd q, int samples, int delay) {
+  Instructor ins(policy, robot, "iso");
+  ins.reset(objects);
+  const ControlPattern& pattern = ins.pattern();
+  const double dt = 1.0 / robot.sample_rate;
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(q.size());
+  std::deque<std::vector<double>> pending;
+  std::vector<double> sticks(pattern.axes.size(), 0.0);
+  FollowerRun run;
+  for (int i = 0; i < samples; ++i) {
+    const Instruction& out = ins.step(i * dt, q.data(), v.data());
+    run.log.push_back(out);
+    run.q.push_back(q);
+    pending.push_back(out.joystick);
+    if (static_cast<int>(pending.size()) >= delay) {
+      sticks = pending.front();
+      pending.pop_front();
+    }
+    v.setZero();
+    for (std::size_t a = 0; a < pattern.axes.size(); ++a) {
+      const StickAxis& ax = pattern.axes[a];
+      v[static_cast<Eigen::Index>(ax.joint)] +=
+          ax.sign * sticks[a] * robot.joints[ax.joint].max_velocity;
+    }
+    for (Eigen::Index j = 0; j < q.size(); ++j) {
+      const JointSpec& s = robot.joints[static_cast<std::size_t>(j)];
+      const double next = std::clamp(q[j] + v[j] * dt, s.min_position, s.max_position);
+      v[j] = (next - q[j]) / dt;
+      q[j] = next;
+    }
+  }
+  return run;
+}
+
+// Sweeps completed: joint 0 went from near a (0 rad) to near b (0.8 rad) and back.
+int sweeps(const FollowerRun& run) {
+  int done = 0;
+  bool at_b = false;
+  for (const Eigen::VectorXd& q : run.q) {
+    if (!at_b && q[0] > 0.7) at_b = true;
+    if (at_b && q[0] < 0.1) {
+      at_b = false;
+      ++done;
+    }
+  }
+  return done;
+}
+
+std::vector<std::pair<double, PrimitiveCode>> changes(const FollowerRun& run) {
+  std::vector<std::pair<double, PrimitiveCode>> out;
+  for (const Instruction& i : run.log) {
+    if (i.changed) out.emplace_back(i.time, i.instructed);
+  }
+  return out;
+}
+
+// A -> B -> A within `window` seconds, counted by hand (independent of the study's counter).
+int reversals(const FollowerRun& run, double window) {
+  int n = 0;
+  const auto c = changes(run);
+  for (std::size_t k = 1; k < c.size(); ++k) {
+    const PrimitiveCode before = k >= 2 ? c[k - 2].second : run.log.front().instructed;
+    if (c[k].second == before && c[k].first - c[k - 1].first < window) ++n;
+  }
+  return n;
+}
+
+TEST(Instructor, AFollowerOfTheScreenCompletesTheTask) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  // The experts' cycle lasts 140 samples (5.6 s); 30 s leave room for 5 of them.
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 750, 1);
+  EXPECT_GE(sweeps(run), 4);
+  EXPECT_EQ(reversals(run, 0.5), 0);
+  // Every instruction of the cycle appears, in the experts' order after a swing to b.
+  std::vector<PrimitiveCode> seen;
+  for (const auto& [t, c] : changes(run)) seen.push_back(c);
+  for (const char* c : {"12", "21", "23", "32"}) {
+    EXPECT_NE(std::find(seen.begin(), seen.end(), code(c)), seen.end()) << c;
+  }
+  const auto swing_b = std::find(seen.begin(), seen.end(), code("12"));
+  ASSERT_NE(swing_b, seen.end());
+  ASSERT_LT(swing_b + 1, seen.end());
+  EXPECT_EQ(*(swing_b + 1), code("21")) << "at b the experts raise joint 1 next";
+  // Never "hold still" without end: the machine never stands still for more than 0.5 s.
+  int still = 0, longest = 0;
+  for (std::size_t i = 1; i < run.q.size(); ++i) {
+    still = (run.q[i] - run.q[i - 1]).norm() < 1e-9 ? still + 1 : 0;
+    longest = std::max(longest, still);
+  }
+  EXPECT_LE(longest, 12);
+}
+
+TEST(Instructor, ALateFollowerStillCompletesTheTaskWithoutReversals) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 1000, 8);  // 0.32 s late
+  EXPECT_GE(sweeps(run), 4);
+  EXPECT_EQ(reversals(run, 0.5), 0);
+}
+
+TEST(Instructor, TheInstructionCarriesItsTargetAndProgress) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 60, 1);
+  // The first instruction is the swing towards b: its target is a subgoal at object b, a chord
+  // of 0.8 rad at the tool radius of 0.3 m away.
+  const Instruction& first = run.log.front();
+  ASSERT_EQ(first.instructed, code("12"));
+  ASSERT_GE(first.target.subgoal, 0);
+  EXPECT_EQ(first.target.object, 1u);
+  EXPECT_NEAR(first.target.distance, 2 * 0.3 * std::sin(0.4), 0.02);
+  EXPECT_EQ(first.target.progress, 0.0);
+  EXPECT_FALSE(first.target.timed);
+  // While it holds, the distance shrinks and the progress grows.
+  double last_distance = first.target.distance, last_progress = 0.0;
+  std::size_t i = 1;
+  for (; i < run.log.size() && run.log[i].instructed == code("12"); ++i) {
+    EXPECT_LE(run.log[i].target.distance, last_distance + 1e-12) << "sample " << i;
+    EXPECT_GE(run.log[i].target.progress, last_progress - 1e-12) << "sample " << i;
+    last_distance = run.log[i].target.distance;
+    last_progress = run.log[i].target.progress;
+  }
+  ASSERT_LT(i, run.log.size()) << "the swing never ended";
+  EXPECT_GT(last_progress, 0.8);
+  EXPECT_LT(last_distance, 0.05);
+  EXPECT_EQ(run.log[i].event, PlanEvent::kArrived);
+  // What follows at b is announced while swinging: "21".
+  ASSERT_FALSE(first.next_ranked.empty());
+  EXPECT_EQ(first.next_ranked.front(), code("21"));
+}
+
+// A hold the experts make lasts as long as theirs, then the plan moves on (no dead end).
+TEST(Instructor, AHoldLastsAsLongAsTheExpertsHeldThenMovesOn) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot, 25);  // 1.0 s at b after every swing
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 500, 1);
+  std::size_t begin = 0;
+  while (begin < run.log.size() && run.log[begin].instructed != stationary_primitive(2)) ++begin;
+  ASSERT_LT(begin, run.log.size()) << "the experts' 1 s hold at b was never instructed";
+  EXPECT_TRUE(run.log[begin].target.timed);
+  EXPECT_NEAR(run.log[begin].target.time_remaining, 1.0, 0.1);
+  std::size_t end = begin;
+  while (end < run.log.size() && run.log[end].instructed == stationary_primitive(2)) ++end;
+  ASSERT_LT(end, run.log.size()) << "the hold never ended";
+  const double held = run.log[end].time - run.log[begin].time;
+  EXPECT_NEAR(held, 1.0, 0.1);
+  EXPECT_EQ(run.log[end].event, PlanEvent::kTimeUp);
+  EXPECT_EQ(run.log[end].instructed, code("21"));
+  EXPECT_GE(sweeps(run), 2);
+}
+
+// Holds shorter than min_hold are hesitations: never instructed.
+TEST(Instructor, ShortExpertPausesAreNotInstructed) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot, 5);  // 0.2 s pauses
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 400, 1);
+  for (const Instruction& i : run.log) ASSERT_NE(i.instructed, stationary_primitive(2));
+  EXPECT_GE(sweeps(run), 2);
+}
+
+// A motion that would run into a joint limit is re-planned instead of being held there: the
+// plan sees that the swing stops at the limit, short of b, and moves on.
+TEST(Instructor, AMotionBlockedByAJointLimitIsReplanned) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  RobotModel limited = robot;
+  limited.joints[0].max_position = 0.6;  // [rad] b is at 0.8 rad: the swing cannot get there
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun run = follow(p, limited, objects, Eigen::Vector2d(0.0, 0.0), 300, 1);
+  ASSERT_EQ(run.log.front().instructed, code("12"));
+  std::size_t end = 0;
+  while (end < run.log.size() && run.log[end].instructed == code("12")) ++end;
+  ASSERT_LT(end, run.log.size()) << "the swing into the limit was instructed for ever";
+  EXPECT_GT(run.q[end][0], 0.45) << "re-planned long before the limit";
+  // At the limit the swing is never instructed for more than a sample.
+  int at_limit = 0;
+  for (std::size_t i = 0; i < run.log.size(); ++i) {
+    if (run.q[i][0] >= 0.6 - 1e-9 && run.log[i].instructed == code("12")) ++at_limit;
+  }
+  EXPECT_LE(at_limit, 1);
+  // The machine goes on working (joint 1 moves, the swing comes back) instead of standing.
+  double joint1_travel = 0.0;
+  for (std::size_t i = end + 1; i < run.q.size(); ++i) {
+    joint1_travel += std::abs(run.q[i][1] - run.q[i - 1][1]);
+  }
+  EXPECT_GT(joint1_travel, 0.2);
+  bool back_at_a = false;
+  for (std::size_t i = end; i < run.q.size(); ++i) back_at_a = back_at_a || run.q[i][0] < 0.1;
+  EXPECT_TRUE(back_at_a) << "the swing back to a never came";
+}
+
+TEST(Instructor, DesiredVelocityAndJoystickScaleWithMaxVelocityAndSign) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  RobotModel other = robot;
+  other.joints[0].max_velocity = 2.0;       // [rad/s]
+  other.control_patterns[0].axes[0].sign = -1.0;
+  Instructor ins(p, other, "iso");
+  ins.reset(test::sweep_demo(robot, 1).objects);
+  const Eigen::Vector2d q(0.0, 0.0), v(0.0, 0.0);
+  const Instruction& out = ins.step(0.0, q.data(), v.data());
+  ASSERT_EQ(out.instructed, code("12"));
+  // Far from b the speed is theta's mean of "12": 0.5 rad/s on joint 0, joint 1 still.
+  EXPECT_NEAR(out.desired_velocity[0], 0.5, 1e-9);
+  EXPECT_EQ(out.desired_velocity[1], 0.0);
+  // Stick = sign * v / max_velocity = -1 * 0.5 / 2.0.
+  EXPECT_NEAR(out.joystick[0], -0.25, 1e-9);
+  EXPECT_EQ(out.joystick[1], 0.0);
+  EXPECT_THROW(Instructor(p, robot, "no-such-pattern"), std::invalid_argument);
+  EXPECT_THROW(Instructor(p, test::planar_robot(3), "iso"), std::invalid_argument);
+}
+
+// Near the target the instructed speed ramps down (never below min_speed_fraction of theta).
+TEST(Instructor, SpeedRampsDownNearTheTarget) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 60, 1);
+  double slowest = 1.0;
+  for (const Instruction& i : run.log) {
+    if (i.instructed != code("12")) break;
+    slowest = std::min(slowest, i.desired_velocity[0] / 0.5);
+  }
+  EXPECT_LT(slowest, 0.9);
+  EXPECT_GE(slowest, p.params.guidance.min_speed_fraction - 1e-9);
+}
+
+TEST(Instructor, FlagsAPrimitiveNoExpertExecuted) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  const Demonstration d = test::sweep_demo(robot, 1);
+  Instructor ins(p, robot, "iso");
+  ins.reset(d.objects);
+  const Eigen::VectorXd at_b = d.position.row(40).transpose();
+  const Eigen::Vector2d still(0.0, 0.0);
+  Instruction out;
+  for (int i = 0; i < 10; ++i) out = ins.step(0.04 * i, at_b.data(), still.data());
+  EXPECT_FALSE(out.erroneous);
+  const Eigen::Vector2d wrong(0.5, 0.4);  // "11": never executed by the experts
+  for (int i = 10; i < 20; ++i) out = ins.step(0.04 * i, at_b.data(), wrong.data());
+  EXPECT_EQ(out.current, code("11"));
+  EXPECT_TRUE(out.erroneous);
+  EXPECT_FALSE(out.operator_matches);
+}
+
+// Expert replay: the forecast (the learned model's next primitive) matches what the expert did
+// next at most boundaries of this deterministic task.
+TEST(Instructor, ForecastPredictsTheExpertsNextPrimitive) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  const Demonstration d = test::sweep_demo(robot, 2);
+  Instructor ins(p, robot, "iso");
+  ins.reset(d.objects);
+  // Boundaries at samples 40, 55, 70, 110, 125 (then repeating every 140).
+  const std::vector<std::pair<std::size_t, const char*>> expected = {
+      {39, "21"}, {54, "23"}, {69, "32"}, {109, "21"}, {124, "23"}, {139, "12"}};
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < 140; ++i) {
+    const Eigen::VectorXd q = d.position.row(static_cast<Eigen::Index>(i)).transpose();
+    const Eigen::VectorXd v = d.velocity.row(static_cast<Eigen::Index>(i)).transpose();
+    const Instruction& out = ins.step(d.time[i], q.data(), v.data());
+    if (k < expected.size() && i == expected[k].first) {
+      ASSERT_FALSE(out.forecast.empty());
+      EXPECT_EQ(out.forecast.front(), code(expected[k].second)) << "sample " << i;
+      ++k;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace coteach

@@ -221,7 +221,7 @@ void Novice::observe(const ExcavatorPlant& plant) {
 }
 
 void Novice::update_stage(const ExcavatorPlant& plant) {
-  const TruckMonitor& m = plant.monitor();
+  const TaskJudge& m = plant.judge();
   const Pose& p = m.pose();
   const TruckTask& task = plant.task();
   const double q_bucket = plant.position()[kBucket];

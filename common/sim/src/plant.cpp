@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "coteach/core/dpmirl.hpp"
 
@@ -63,15 +64,21 @@ PlantEvent TruckMonitor::update(const double* q, double bucket_velocity, double 
   return over_bed() && dump_height_ >= 0.0 ? PlantEvent::kDump : PlantEvent::kSpill;
 }
 
+PlantEvent TruckMonitor::update(const double* q, const double* qdot, double dt) {
+  return update(q, qdot[bucket_], dt);
+}
+
 ExcavatorPlant::ExcavatorPlant(const RobotModel& robot, const std::string& pattern,
-                               const PlantParams& params)
+                               const PlantParams& params, std::unique_ptr<TaskJudge> judge)
     : robot_(robot),
       pattern_(robot.find_pattern(pattern)),
       params_(params),
-      monitor_(robot, params) {
+      judge_(std::move(judge)) {
   if (!pattern_)
     throw std::invalid_argument("robot '" + robot.name + "' has no control pattern '" + pattern +
                                 "'");
+  if (!judge_) judge_ = std::make_unique<TruckMonitor>(robot, params);
+  monitor_ = dynamic_cast<const TruckMonitor*>(judge_.get());
   dt_ = robot.sample_rate > 0 ? 1.0 / robot.sample_rate : 0.04;
 }
 
@@ -83,7 +90,12 @@ void ExcavatorPlant::reset(const TruckTask& task) {
   time_ = 0.0;
   q_ = task.start;
   v_ = Eigen::VectorXd::Zero(q_.size());
-  monitor_.reset(task);
+  judge_->reset(task);
+}
+
+const TruckMonitor& ExcavatorPlant::monitor() const {
+  if (!monitor_) throw std::logic_error("this plant's task judge is not a TruckMonitor");
+  return *monitor_;
 }
 
 PlantEvent ExcavatorPlant::step(const double* deflection) {
@@ -110,7 +122,7 @@ PlantEvent ExcavatorPlant::step(const double* deflection) {
     }
   }
   time_ += dt_;
-  return monitor_.update(q_.data(), v_[q_.size() - 1], dt_);
+  return judge_->update(q_.data(), v_.data(), dt_);
 }
 
 }  // namespace coteach::sim

@@ -4,7 +4,9 @@
 //
 // Joint velocity [rad/s] = sign * deflection * max_velocity (the robot's control pattern),
 // followed by a first-order hydraulic lag; positions integrate at the robot's sample rate and
-// stop at the joint limits. The task is judged from forward kinematics of the joint positions:
+// stop at the joint limits. A TaskJudge watches the joint motion and says what happened to the
+// load; the default judge is TruckMonitor (below), DragJudge (drag_judge.hpp) has other rules.
+// TruckMonitor judges from forward kinematics of the joint positions:
 //  - digging: the bucket fills while the tool is in the dig zone (horizontal distance to the
 //    pile centre <= dig_radius, height above the pile <= dig_height) and the bucket curls
 //    (bucket joint velocity < 0); once the curl inside the zone adds up to fill_curl [rad] the
@@ -16,6 +18,7 @@
 //    model: the tool may pass through the bed.
 #include <Eigen/Core>
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -45,20 +48,46 @@ struct TruckTask {
   std::vector<TaskObject> objects() const;  ///< {pile, truck}, the policy's object order
 };
 
-/// The task judge on its own, fed with joint positions (usable on recorded trajectories).
-class TruckMonitor {
+/// The rules of a truck-loading task, fed one sample at a time with joint positions and
+/// velocities; usable inside a plant or on recorded trajectories. Not thread-safe.
+class TaskJudge {
+ public:
+  virtual ~TaskJudge() = default;
+  /// New task: empty bucket, pose from task.start when it has the robot's joint count.
+  virtual void reset(const TruckTask& task) = 0;
+  /// One sample: joint positions q [rad] and velocities qdot [rad/s] (robot.dof() entries
+  /// each), sample period dt [s].
+  virtual PlantEvent update(const double* q, const double* qdot, double dt) = 0;
+
+  /// Tool pose of the last sample (forward kinematics).
+  virtual const Pose& pose() const = 0;
+  /// The bucket holds a load (between kPickup and the next kDump / kSpill).
+  virtual bool loaded() const = 0;
+  /// [m] tool height above the bed at the last kDump / kSpill.
+  virtual double last_dump_height() const = 0;
+  /// Tool where digging happens (the judge's own dig zone).
+  virtual bool in_dig_zone() const = 0;
+  /// Tool inside the bed rectangle (any height).
+  virtual bool over_bed() const = 0;
+};
+
+/// The reference task rules (see the header comment), fed with joint positions.
+class TruckMonitor : public TaskJudge {
  public:
   TruckMonitor(const RobotModel& robot, const PlantParams& params);
-  void reset(const TruckTask& task);
+  void reset(const TruckTask& task) override;
   /// One sample: joint positions [rad] and bucket joint velocity [rad/s], sample period dt [s].
   PlantEvent update(const double* q, double bucket_velocity, double dt);
+  /// The same, taking the bucket velocity from qdot (the last joint).
+  PlantEvent update(const double* q, const double* qdot, double dt) override;
 
-  const Pose& pose() const { return pose_; }
-  bool loaded() const { return loaded_; }
+  const Pose& pose() const override { return pose_; }
+  bool loaded() const override { return loaded_; }
   double fill() const { return fill_; }  ///< [rad] curl accumulated in the dig zone
-  double last_dump_height() const { return dump_height_; }  ///< [m] of the last kDump / kSpill
-  bool in_dig_zone() const;
-  bool over_bed() const;  ///< tool inside the bed rectangle (any height)
+  /// [m] of the last kDump / kSpill
+  double last_dump_height() const override { return dump_height_; }
+  bool in_dig_zone() const override;
+  bool over_bed() const override;  ///< tool inside the bed rectangle (any height)
 
  private:
   const RobotModel& robot_;
@@ -74,8 +103,11 @@ class TruckMonitor {
 
 class ExcavatorPlant {
  public:
-  /// robot must have the named control pattern; throws std::invalid_argument otherwise.
-  ExcavatorPlant(const RobotModel& robot, const std::string& pattern, const PlantParams& params);
+  /// robot must have the named control pattern; throws std::invalid_argument otherwise. The
+  /// dynamics take params.hydraulic_lag; judge decides the task events (null: a TruckMonitor
+  /// with params). robot must outlive the plant.
+  ExcavatorPlant(const RobotModel& robot, const std::string& pattern, const PlantParams& params,
+                 std::unique_ptr<TaskJudge> judge = nullptr);
 
   void reset(const TruckTask& task);
   /// One sample period with these stick deflections (one per axis of the pattern, in [-1, 1]).
@@ -84,8 +116,10 @@ class ExcavatorPlant {
   double time() const { return time_; }  ///< [s] since reset
   const Eigen::VectorXd& position() const { return q_; }
   const Eigen::VectorXd& velocity() const { return v_; }
-  const Pose& pose() const { return monitor_.pose(); }
-  const TruckMonitor& monitor() const { return monitor_; }
+  const Pose& pose() const { return judge_->pose(); }
+  const TaskJudge& judge() const { return *judge_; }
+  /// The judge as a TruckMonitor; throws std::logic_error when the plant has another judge.
+  const TruckMonitor& monitor() const;
   double sample_period() const { return dt_; }
   const ControlPattern& pattern() const { return *pattern_; }
   const RobotModel& robot() const { return robot_; }
@@ -96,7 +130,8 @@ class ExcavatorPlant {
   const ControlPattern* pattern_;
   PlantParams params_;
   TruckTask task_;
-  TruckMonitor monitor_;
+  std::unique_ptr<TaskJudge> judge_;
+  const TruckMonitor* monitor_ = nullptr;  // judge_ when it is a TruckMonitor
   double dt_ = 0.04;
   double time_ = 0.0;
   Eigen::VectorXd q_, v_;

@@ -385,6 +385,20 @@ SimulatedDataset simulate_truck_loading(const RobotModel& robot, const SimOption
   return out;
 }
 
+TruckTask draw_truck_task(const RobotModel& robot, std::uint64_t seed) {
+  SimOptions options;
+  options.demos = 1;
+  options.cycles = 1;
+  options.seed = seed;
+  const SimulatedDataset ds = simulate_truck_loading(robot, options);
+  const SimulatedDemo& demo = ds.demos.front();
+  TruckTask task;
+  task.pile = demo.demo.objects.at(0).position;
+  task.truck = demo.demo.objects.at(1).position;
+  task.start = demo.true_position.row(0).transpose();
+  return task;
+}
+
 std::vector<GroundTruthSubgoal> ground_truth_subgoals(const SimulatedDataset& dataset) {
   const std::size_t phases = dataset.phase_names.size();
   std::vector<GroundTruthSubgoal> out(phases);

@@ -114,17 +114,7 @@ const char* group_name(Group g) {
 }
 
 sim::TruckTask draw_task(const RobotModel& robot, std::uint64_t seed) {
-  sim::SimOptions options;
-  options.demos = 1;
-  options.cycles = 1;
-  options.seed = seed;
-  const sim::SimulatedDataset ds = sim::simulate_truck_loading(robot, options);
-  const sim::SimulatedDemo& demo = ds.demos.front();
-  sim::TruckTask task;
-  task.pile = demo.demo.objects.at(0).position;
-  task.truck = demo.demo.objects.at(1).position;
-  task.start = demo.true_position.row(0).transpose();
-  return task;
+  return sim::draw_truck_task(robot, seed);
 }
 
 std::vector<Group> assign_groups(std::size_t participants, std::uint64_t seed) {

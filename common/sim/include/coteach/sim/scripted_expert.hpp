@@ -26,6 +26,7 @@
 #include "coteach/core/dpmirl.hpp"
 #include "coteach/core/primitive.hpp"
 #include "coteach/core/robot.hpp"
+#include "coteach/sim/plant.hpp"
 
 namespace coteach::sim {
 
@@ -107,6 +108,11 @@ struct SimulatedDataset {
 /// Throws std::invalid_argument if the robot is not excavator-like (see excavator_geometry) or
 /// the options are invalid, std::runtime_error if no feasible placement is found.
 SimulatedDataset simulate_truck_loading(const RobotModel& robot, const SimOptions& options);
+
+/// A fresh random truck-loading configuration for this robot: the placement and start pose of a
+/// one-cycle simulate_truck_loading demo with this seed (the experts' distribution and
+/// feasibility checks). Throws as simulate_truck_loading.
+TruckTask draw_truck_task(const RobotModel& robot, std::uint64_t seed);
 
 /// The truck-loading phases in cycle order, with the primitives (joint order swing, boom, arm,
 /// bucket) they produce: lower_pile 2322, reach 2212, dig 2232/2233/2223, lift 2122,

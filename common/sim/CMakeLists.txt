@@ -9,6 +9,11 @@ add_library(coteach_sim STATIC
   src/dataset_writer.cpp
   src/plant.cpp
   src/novice.cpp
+  src/numeric_ik.cpp
+  src/drag_judge.cpp
+  src/backhoe_robot.cpp
+  src/backhoe_expert.cpp
+  src/world.cpp
 )
 target_include_directories(coteach_sim PUBLIC include)
 target_link_libraries(coteach_sim PUBLIC coteach_core coteach_io)

@@ -22,6 +22,7 @@
 #include "coteach/io/robot_yaml.hpp"
 #include "coteach/sim/dataset_writer.hpp"
 #include "coteach/sim/excavator_sim.hpp"
+#include "coteach/sim/world.hpp"
 
 namespace coteach::cli {
 namespace fs = std::filesystem;
@@ -70,6 +71,49 @@ ordered_json vec_json(const Eigen::VectorXd& v) {
   return a;
 }
 
+/// Writes a simulated dataset with its robot description beside it and reports what was written.
+void write_simulated(const fs::path& out, const sim::SimulatedDataset& ds,
+                     const std::string& robot_text) {
+  fs::create_directories(out);
+  io::write_file_atomic(out / "robot.yaml", robot_text);
+  sim::write_dataset(out, ds, "robot.yaml");
+  std::size_t samples = 0;
+  double duration = 0;
+  for (const auto& d : ds.demos) {
+    samples += d.demo.size();
+    duration += d.demo.time.back() - d.demo.time.front();
+  }
+  std::cout << "simulated " << ds.demos.size() << " demonstrations, " << samples << " samples ("
+            << num(duration, 4) << " s) -> " << (out / "manifest.yaml").string() << "\n";
+}
+
+/// `simulate --world NAME` for a world other than the reference excavator: its own robot and
+/// expert. The shipped description config/robots/<world>.yaml is copied when it describes the
+/// world's robot (it keeps its comments); otherwise the robot is written from the model.
+int simulate_world(const SimulateArgs& args, const sim::SimOptions& opts) {
+  if (!args.robot.empty()) {
+    throw io::InputError("command line", 0, "--robot",
+                         "applies to the excavator world only; world '" + args.world +
+                             "' has its own robot");
+  }
+  const sim::World* world = nullptr;
+  try {
+    world = &sim::world(args.world);
+  } catch (const std::invalid_argument& e) {
+    throw io::InputError("command line", 0, "--world", e.what());
+  }
+  spdlog::info("simulating {} demonstrations of {} cycles (seed {}) in world '{}'", args.demos,
+               args.cycles, args.seed, world->name);
+  const sim::SimulatedDataset ds = world->simulate(opts);
+  std::string robot_text = io::robot_to_yaml(world->robot);
+  const fs::path shipped = config_dir() / "robots" / (world->name + ".yaml");
+  if (fs::exists(shipped) && io::robot_to_yaml(io::load_robot(shipped)) == robot_text) {
+    robot_text = io::read_text_file(shipped);
+  }
+  write_simulated(args.out, ds, robot_text);
+  return 0;
+}
+
 ordered_json mat_json(const Eigen::MatrixXd& m) {
   ordered_json a = ordered_json::array();
   for (Eigen::Index r = 0; r < m.rows(); ++r) a.push_back(vec_json(m.row(r).transpose()));
@@ -95,32 +139,23 @@ PolicyParams resolve_params(const ParamOverrides& o) {
 }
 
 int simulate(const SimulateArgs& args) {
-  const fs::path robot_path =
-      args.robot.empty() ? config_dir() / "robots" / "excavator.yaml" : args.robot;
-  const RobotModel robot = io::load_robot(robot_path);
   sim::SimOptions opts;
   opts.demos = args.demos;
   opts.seed = args.seed;
   opts.cycles = args.cycles;
   opts.position_noise = args.position_noise;
   opts.velocity_noise = args.velocity_noise;
+  if (args.world != "excavator") return simulate_world(args, opts);
+  const fs::path robot_path =
+      args.robot.empty() ? config_dir() / "robots" / "excavator.yaml" : args.robot;
+  const RobotModel robot = io::load_robot(robot_path);
   spdlog::info("simulating {} demonstrations of {} cycles (seed {}) with robot '{}'", args.demos,
                args.cycles, args.seed, robot.name);
   const sim::SimulatedDataset ds = sim::excavator_geometry(robot).has_value()
                                        ? sim::simulate_truck_loading(robot, opts)
                                        : sim::simulate_generic(robot, opts);
-  fs::create_directories(args.out);
   // The dataset carries its own copy of the robot description: it stays valid when moved.
-  io::write_file_atomic(args.out / "robot.yaml", io::read_text_file(robot_path));
-  sim::write_dataset(args.out, ds, "robot.yaml");
-  std::size_t samples = 0;
-  double duration = 0;
-  for (const auto& d : ds.demos) {
-    samples += d.demo.size();
-    duration += d.demo.time.back() - d.demo.time.front();
-  }
-  std::cout << "simulated " << ds.demos.size() << " demonstrations, " << samples << " samples ("
-            << num(duration, 4) << " s) -> " << (args.out / "manifest.yaml").string() << "\n";
+  write_simulated(args.out, ds, io::read_text_file(robot_path));
   return 0;
 }
 

@@ -18,6 +18,7 @@ struct SimulateArgs {
   double position_noise = 0.002;  ///< [rad]
   double velocity_noise = 0.02;   ///< [rad/s]
   std::filesystem::path robot;    ///< robot description (default: config/robots/excavator.yaml)
+  std::string world = "excavator";  ///< simulated world (coteach/sim/world.hpp, docs/worlds.md)
   std::filesystem::path out;
 };
 int simulate(const SimulateArgs& args);

@@ -43,7 +43,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   c_sim->add_option("--velocity-noise", sim.velocity_noise, "joint velocity noise [rad/s]")
       ->capture_default_str();
-  c_sim->add_option("--robot", sim.robot, "robot description (default: excavator)")
+  c_sim->add_option("--world", sim.world,
+                    "simulated world: excavator (scripted expert, any --robot) or backhoe "
+                    "(docs/worlds.md)")
+      ->capture_default_str();
+  c_sim->add_option("--robot", sim.robot,
+                    "robot description for the excavator world (default: excavator)")
       ->check(CLI::ExistingFile);
   c_sim->add_option("--out", sim.out, "output directory")->required();
 

@@ -67,8 +67,9 @@ PlantParams backhoe_plant_params() {
 
 std::unique_ptr<ExcavatorPlant> make_backhoe_plant(const RobotModel& robot,
                                                    const std::string& pattern) {
+  auto judge = std::make_unique<DragJudge>(robot, backhoe_drag_params());
   return std::make_unique<ExcavatorPlant>(robot, pattern, backhoe_plant_params(),
-                                          std::make_unique<DragJudge>(robot, backhoe_drag_params()));
+                                          std::move(judge));
 }
 
 }  // namespace coteach::sim

@@ -28,6 +28,7 @@
 // 0.5 p, quantum 0.75 p [rad]; velocity drift sd 0.5 v, white sd 0.75 v [rad/s]. The recorded
 // pose is forward kinematics of the recorded positions.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -60,7 +61,7 @@ std::unique_ptr<ExcavatorPlant> make_backhoe_plant(const RobotModel& robot,
 const std::vector<std::string>& backhoe_phases();
 
 /// A random backhoe task: pile at bearing U(-35, 5) deg (ahead, slightly right), horizontal
-/// distance U(0.36, 0.46) m, z = 0; truck at bearing U(-120, -70) deg (right), distance
+/// distance U(0.33, 0.41) m, z = 0; truck at bearing U(-120, -70) deg (right), distance
 /// U(0.32, 0.42) m, bed z = 0.09 m; start: the tool 0.15 m above a point behind the pile centre,
 /// bucket curled, swing up to 0.25 rad off the pile. The distribution of simulate_backhoe's
 /// demos; deterministic in seed. Throws std::runtime_error if no feasible placement is found.

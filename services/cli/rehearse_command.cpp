@@ -15,7 +15,7 @@
 #include "coteach/io/policy_yaml.hpp"
 #include "coteach/io/robot_yaml.hpp"
 #include "coteach/sim/scripted_expert.hpp"
-#include "coteach/study/study.hpp"
+#include "coteach/sim/world.hpp"
 
 namespace coteach::cli {
 namespace fs = std::filesystem;
@@ -34,7 +34,11 @@ RehearseCommand::RehearseCommand(CLI::App& app) {
       "a pure follower (sticks = the instructed deflections, acted on late) works the simulated "
       "plant in novel placements: does following the screen load the truck?");
   cmd_->add_option("policy", policy_, "policy file")->required()->check(CLI::ExistingFile);
-  cmd_->add_option("--robot", robot_, "robot description (default: config/robots/excavator.yaml)")
+  cmd_->add_option("--world", world_,
+                   "simulated world: its plant, task rules and placements (docs/worlds.md)")
+      ->capture_default_str();
+  cmd_->add_option("--robot", robot_,
+                   "another excavator-like robot description for the excavator world")
       ->check(CLI::ExistingFile);
   cmd_->add_option("--placements", config_.placements, "novel task placements")
       ->capture_default_str()
@@ -52,7 +56,7 @@ RehearseCommand::RehearseCommand(CLI::App& app) {
       ->capture_default_str();
   cmd_->add_option("--demos", demos_,
                    "manifest of the demonstrations the policy was trained on: their mean cycle "
-                   "is the reference (default: the scripted experts' default demos)")
+                   "is the reference (default: the world's expert, 6 demos of 5 cycles, seed 1)")
       ->check(CLI::ExistingFile);
   cmd_->add_option("--trace", trace_,
                    "write every sample (time, joints, sticks, instruction, target, events) as "
@@ -63,16 +67,27 @@ RehearseCommand::RehearseCommand(CLI::App& app) {
 bool RehearseCommand::selected() const { return cmd_->parsed(); }
 
 int RehearseCommand::run() {
-  const fs::path robot_path =
-      robot_.empty() ? config_dir() / "robots" / "excavator.yaml" : fs::path(robot_);
-  const RobotModel robot = io::load_robot(robot_path);
+  const sim::World* world = nullptr;
+  std::unique_ptr<sim::World> own;
+  try {
+    world = &sim::world(world_);
+  } catch (const std::invalid_argument& e) {
+    throw io::InputError("--world", 0, "world", e.what());
+  }
+  if (!robot_.empty()) {
+    if (world_ != "excavator") {
+      throw io::InputError("--robot", 0, "robot", "--robot goes with the excavator world only");
+    }
+    own = sim::truck_loading_world(io::load_robot(robot_));
+    world = own.get();
+  }
+  const RobotModel& robot = world->robot;
   const InstructionPolicy policy = io::load_policy(policy_, &robot);
   if (!robot.find_pattern(config_.pattern)) {
     throw io::InputError("--pattern", 0, "pattern",
                          "robot '" + robot.name + "' has no control pattern '" +
                              config_.pattern + "'");
   }
-  const study::RehearsalWorld world = study::truck_world(robot, sim::PlantParams{});
 
   std::vector<Demonstration> demos;
   std::string reference;
@@ -81,16 +96,13 @@ int RehearseCommand::run() {
     demos = ds.demos;
     reference = demos_;
   } else {
-    const study::StudyConfig defaults;
-    sim::SimOptions options;
-    options.demos = defaults.demos;
-    options.cycles = defaults.demo_cycles;
-    options.seed = defaults.demo_seed;
-    for (const auto& d : sim::simulate_truck_loading(robot, options).demos) demos.push_back(d.demo);
-    reference = "scripted experts (" + std::to_string(options.demos) + " demos, seed " +
-                std::to_string(options.seed) + ")";
+    sim::SimOptions options;  // the defaults of `coteach simulate`
+    for (const auto& d : world->simulate(options).demos) demos.push_back(d.demo);
+    reference = world->name + " expert (" + std::to_string(options.demos) + " demos of " +
+                std::to_string(options.cycles) + " cycles, seed " + std::to_string(options.seed) +
+                ")";
   }
-  const double expert = study::demo_cycle_time(world, robot, demos, config_.pattern);
+  const double expert = study::demo_cycle_time(*world, demos, config_.pattern);
 
   std::string trace_text;
   std::function<void(const study::RehearsalSample&)> trace;
@@ -125,7 +137,7 @@ int RehearseCommand::run() {
   }
   const bool tty = isatty(STDERR_FILENO) != 0;
   const study::RehearsalResult r = study::rehearse(
-      robot, policy, world, config_, expert, [tty](std::size_t done, std::size_t total) {
+      policy, *world, config_, expert, [tty](std::size_t done, std::size_t total) {
         if (tty) {
           std::fprintf(stderr, "\rrehearse: placement %zu/%zu", done, total);
           if (done == total) std::fprintf(stderr, "\n");
@@ -137,6 +149,7 @@ int RehearseCommand::run() {
 
   nlohmann::ordered_json j;
   j["policy"] = policy_;
+  j["world"] = world->name;
   j["placements"] = config_.placements;
   j["cycles_per_placement"] = config_.cycles;
   j["reaction_s"] = config_.reaction;

@@ -19,6 +19,7 @@ class RehearseCommand {
   std::string policy_;
   std::string robot_;
   std::string demos_;
+  std::string world_ = "excavator";
   std::string trace_;
   bool json_ = false;
   study::RehearsalConfig config_;

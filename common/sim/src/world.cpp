@@ -1,6 +1,7 @@
 #include "coteach/sim/world.hpp"
 
 #include <stdexcept>
+#include <utility>
 
 #include "coteach/sim/backhoe.hpp"
 #include "coteach/sim/excavator_sim.hpp"
@@ -10,9 +11,9 @@ namespace {
 
 // The closures refer to their World's robot (plants keep a reference to it), so each World is
 // built in place and the vector never reallocates; moving the vector keeps its elements.
-void fill_excavator(World& w) {
+void fill_excavator(World& w, RobotModel robot_model) {
   w.name = "excavator";
-  w.robot = default_excavator();
+  w.robot = std::move(robot_model);
   const RobotModel* robot = &w.robot;
   w.simulate = [robot](const SimOptions& o) { return simulate_truck_loading(*robot, o); };
   w.draw_task = [robot](std::uint64_t seed) { return draw_truck_task(*robot, seed); };
@@ -43,7 +44,7 @@ void fill_backhoe(World& w) {
 const std::vector<World>& worlds() {
   static const std::vector<World> all = [] {
     std::vector<World> v(2);
-    fill_excavator(v[0]);
+    fill_excavator(v[0], default_excavator());
     fill_backhoe(v[1]);
     return v;
   }();
@@ -51,6 +52,12 @@ const std::vector<World>& worlds() {
 }
 
 }  // namespace
+
+std::unique_ptr<World> truck_loading_world(const RobotModel& robot) {
+  auto w = std::make_unique<World>();
+  fill_excavator(*w, robot);
+  return w;
+}
 
 const World& world(std::string_view name) {
   for (const World& w : worlds()) {

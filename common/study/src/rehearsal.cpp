@@ -9,7 +9,6 @@
 #include "coteach/core/inference.hpp"
 #include "coteach/sim/random.hpp"
 #include "coteach/sim/scripted_expert.hpp"
-#include "coteach/study/study.hpp"
 
 namespace coteach::study {
 namespace {
@@ -62,21 +61,12 @@ std::size_t count_reversals(PrimitiveCode initial,
   return reversals;
 }
 
-RehearsalWorld truck_world(const RobotModel& robot, const sim::PlantParams& params) {
-  RehearsalWorld w;
-  w.make_plant = [&robot, params](const std::string& pattern) {
-    return std::make_unique<sim::ExcavatorPlant>(robot, pattern, params);
-  };
-  w.draw_task = [&robot](std::uint64_t seed) { return draw_task(robot, seed); };
-  return w;
-}
-
-double demo_cycle_time(const RehearsalWorld& world, const RobotModel& robot,
-                       std::span<const Demonstration> demos, const std::string& pattern) {
+double demo_cycle_time(const sim::World& world, std::span<const Demonstration> demos,
+                       const std::string& pattern) {
   const std::unique_ptr<sim::ExcavatorPlant> plant = world.make_plant(pattern);
+  const std::unique_ptr<sim::TaskJudge> judge = plant->judge().clone();
   double total = 0.0;
   std::size_t cycles = 0;
-  const std::size_t bucket = robot.dof() - 1;
   for (const Demonstration& d : demos) {
     if (d.size() < 2) continue;
     sim::TruckTask task;
@@ -85,16 +75,12 @@ double demo_cycle_time(const RehearsalWorld& world, const RobotModel& robot,
       if (o.name == "truck") task.truck = o.position;
     }
     task.start = d.position.row(0).transpose();
-    plant->reset(task);
-    sim::TruckMonitor judge = plant->monitor();
-    judge.reset(task);
+    judge->reset(task);
     double cycle_start = d.time.front();
     for (std::size_t i = 1; i < d.size(); ++i) {
       const Eigen::VectorXd q = d.position.row(static_cast<Eigen::Index>(i)).transpose();
-      const double dt = d.time[i] - d.time[i - 1];
-      const double bucket_velocity = d.velocity(static_cast<Eigen::Index>(i),
-                                                static_cast<Eigen::Index>(bucket));
-      if (judge.update(q.data(), bucket_velocity, dt) == sim::PlantEvent::kDump) {
+      const Eigen::VectorXd v = d.velocity.row(static_cast<Eigen::Index>(i)).transpose();
+      if (judge->update(q.data(), v.data(), d.time[i] - d.time[i - 1]) == sim::PlantEvent::kDump) {
         total += d.time[i] - cycle_start;
         cycle_start = d.time[i];
         ++cycles;
@@ -104,8 +90,8 @@ double demo_cycle_time(const RehearsalWorld& world, const RobotModel& robot,
   return cycles > 0 ? total / static_cast<double>(cycles) : kNaN;
 }
 
-RehearsalResult rehearse(const RobotModel& robot, const InstructionPolicy& policy,
-                         const RehearsalWorld& world, const RehearsalConfig& config,
+RehearsalResult rehearse(const InstructionPolicy& policy, const sim::World& world,
+                         const RehearsalConfig& config,
                          double expert_cycle_time,
                          const std::function<void(std::size_t, std::size_t)>& progress,
                          const std::function<void(const RehearsalSample&)>& trace) {
@@ -114,6 +100,7 @@ RehearsalResult rehearse(const RobotModel& robot, const InstructionPolicy& polic
   if (!(config.reaction >= 0.0) || !std::isfinite(config.reaction)) {
     throw std::invalid_argument("reaction must be a finite time >= 0 s");
   }
+  const RobotModel& robot = world.robot;
   RehearsalResult result;
   result.config = config;
   result.expert_cycle_time = expert_cycle_time;
@@ -177,7 +164,7 @@ RehearsalResult rehearse(const RobotModel& robot, const InstructionPolicy& polic
         ++r.dumps;
         ++r.cycles_done;
         cycle_time_total += t - cycle_start;
-        dump_height_total += plant->monitor().last_dump_height();
+        dump_height_total += plant->judge().last_dump_height();
         cycle_start = t;
       } else if (t - cycle_start >= config.max_cycle_time - 1e-9) {
         break;  // timed out: the session ends

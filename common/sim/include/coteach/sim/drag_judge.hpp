@@ -48,6 +48,7 @@ class DragJudge : public TaskJudge {
   PlantEvent update(const double* q, const double* qdot, double dt) override;
 
   const Pose& pose() const override { return pose_; }
+  std::unique_ptr<TaskJudge> clone() const override { return std::make_unique<DragJudge>(*this); }
   bool loaded() const override { return loaded_; }
   double last_dump_height() const override { return dump_height_; }
   bool in_dig_zone() const override;

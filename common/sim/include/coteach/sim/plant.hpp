@@ -69,6 +69,8 @@ class TaskJudge {
   virtual bool in_dig_zone() const = 0;
   /// Tool inside the bed rectangle (any height).
   virtual bool over_bed() const = 0;
+  /// The same rules in a new judge (to judge recorded trajectories beside a running plant).
+  virtual std::unique_ptr<TaskJudge> clone() const = 0;
 };
 
 /// The reference task rules (see the header comment), fed with joint positions.
@@ -80,6 +82,9 @@ class TruckMonitor : public TaskJudge {
   PlantEvent update(const double* q, double bucket_velocity, double dt);
   /// The same, taking the bucket velocity from qdot (the last joint).
   PlantEvent update(const double* q, const double* qdot, double dt) override;
+  std::unique_ptr<TaskJudge> clone() const override {
+    return std::make_unique<TruckMonitor>(*this);
+  }
 
   const Pose& pose() const override { return pose_; }
   bool loaded() const override { return loaded_; }

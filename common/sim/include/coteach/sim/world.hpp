@@ -35,6 +35,11 @@ struct World {
 /// world and the known ones.
 const World& world(std::string_view name);
 
+/// The "excavator" world's expert, placements and rules for another excavator-like robot
+/// (excavator_geometry must accept it; the expert throws otherwise). Heap-allocated because the
+/// closures refer to the World's own robot.
+std::unique_ptr<World> truck_loading_world(const RobotModel& robot);
+
 /// Names of the known worlds, in a fixed order.
 const std::vector<std::string>& world_names();
 

@@ -15,6 +15,7 @@
 #include "coteach/core/policy.hpp"
 #include "coteach/core/robot.hpp"
 #include "coteach/sim/plant.hpp"
+#include "coteach/sim/world.hpp"
 
 namespace coteach::study {
 
@@ -60,21 +61,11 @@ struct RehearsalResult {
   double simulated_time = 0.0;      ///< [s]
 };
 
-/// A plant for the task, and the placements to rehearse in.
-struct RehearsalWorld {
-  std::function<std::unique_ptr<sim::ExcavatorPlant>(const std::string& pattern)> make_plant;
-  std::function<sim::TruckTask(std::uint64_t seed)> draw_task;
-};
-
-/// The truck-loading world of the reference simulator (sim::ExcavatorPlant with params, the
-/// study's placements for this robot).
-RehearsalWorld truck_world(const RobotModel& robot, const sim::PlantParams& params);
-
-/// Mean cycle [s] of recorded demonstrations, judged by the task rules of a fresh plant of the
-/// world: the first cycle runs from the demo's start to its first dump, the others from dump to
-/// dump. NaN when no demo dumps.
-double demo_cycle_time(const RehearsalWorld& world, const RobotModel& robot,
-                       std::span<const Demonstration> demos, const std::string& pattern);
+/// Mean cycle [s] of recorded demonstrations, judged by the world's task rules: the first cycle
+/// runs from the demo's start to its first dump, the others from dump to dump. NaN when no demo
+/// dumps. Demos need objects named "pile" and "truck".
+double demo_cycle_time(const sim::World& world, std::span<const Demonstration> demos,
+                       const std::string& pattern);
 
 /// One sample of a rehearsal, for traces.
 struct RehearsalSample {
@@ -88,8 +79,8 @@ struct RehearsalSample {
 
 /// Runs every placement. progress(done, total) after each; trace (optional) on every sample.
 /// Depends only on its inputs.
-RehearsalResult rehearse(const RobotModel& robot, const InstructionPolicy& policy,
-                         const RehearsalWorld& world, const RehearsalConfig& config,
+RehearsalResult rehearse(const InstructionPolicy& policy, const sim::World& world,
+                         const RehearsalConfig& config,
                          double expert_cycle_time,
                          const std::function<void(std::size_t, std::size_t)>& progress = {},
                          const std::function<void(const RehearsalSample&)>& trace = {});

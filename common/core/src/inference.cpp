@@ -604,21 +604,23 @@ const Instruction& Instructor::step(double time, const double* position, const d
     const auto idx = *policy_.primitive_index(out_.instructed);
     const double m2 = mahalanobis2(target, pose);
     const bool is_blocked = blocked(idx, q);
-    // Anticipation: the next instruction is due once the machine, moving on as it does now,
-    // enters the target region within the operator's reaction time (it shows on the screen when
-    // they get there); likewise the instructed motion has done what it can once its closest
-    // approach is that near.
+    // Arrival is the closest approach to the target's mean (where the experts were, on
+    // average), inside the arrival region; anticipated by the operator's reaction time: due once
+    // the machine, moving on as it does now, gets there within it (the next instruction shows
+    // when it does). Stopping at the region's edge instead would leave every arrival short on
+    // the side it came from.
+    const double arrive = g.arrive_mahalanobis2;
     const Reach ahead = reach(target, v, q);
-    const bool anticipated = ahead.enter_time <= lead();
-    const bool no_progress = !is_blocked && reach(target, velocity_[idx], q).best_time <= lead();
-    if (m2 <= g.arrive_mahalanobis2) {
-      plan_from(target, out_.instructed, PlanEvent::kArrived, q);
-    } else if (anticipated) {
+    const bool instruction_done =
+        is_blocked || reach(target, velocity_[idx], q).best_time <= lead();
+    if (ahead.best_time <= lead() && ahead.best_m2 <= arrive) {
       // Plan from where the operator will be when they act on the next instruction.
-      plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.enter_time));
+      plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.best_time));
+    } else if (instruction_done && m2 <= arrive) {
+      plan_from(target, out_.instructed, PlanEvent::kArrived, q);
     } else if (is_blocked) {
       replan_toward_target(PlanEvent::kBlocked, q);
-    } else if (no_progress) {
+    } else if (instruction_done) {
       replan_toward_target(PlanEvent::kNoProgress, q);
     } else if (!adopted_checked_ && current_ != out_.instructed && current_ != still_ &&
                current_since_ >= since_ && time - current_since_ >= g.adopt_time - 1e-9) {

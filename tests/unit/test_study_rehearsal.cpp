@@ -1,0 +1,126 @@
+// `coteach rehearse` in core: the pure follower of the screen in the simulated plant.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "coteach/core/policy.hpp"
+#include "coteach/sim/world.hpp"
+#include "coteach/study/rehearsal.hpp"
+
+using namespace coteach;
+using namespace coteach::study;
+
+namespace {
+
+PrimitiveCode code(const char* s) { return primitive_from_string(s, 2); }
+
+InstructionPolicy trained(const sim::World& world) {
+  sim::SimOptions options;  // 6 demos of 5 cycles, seed 1: what `coteach simulate` makes
+  std::vector<Demonstration> demos;
+  for (const auto& d : world.simulate(options).demos) demos.push_back(d.demo);
+  return train_policy(world.robot, demos, PolicyParams{});
+}
+
+std::vector<Demonstration> expert_demos(const sim::World& world) {
+  std::vector<Demonstration> demos;
+  for (const auto& d : world.simulate(sim::SimOptions{}).demos) demos.push_back(d.demo);
+  return demos;
+}
+
+TEST(Reversals, CountsOnlyABAWithinTheWindow) {
+  const std::vector<std::pair<double, PrimitiveCode>> changes = {
+      {1.0, code("12")},  // A -> B
+      {1.3, code("21")},  // B -> A after 0.3 s: a reversal
+      {2.0, code("12")},  // A -> B after 0.7 s: not one
+      {3.0, code("23")},  // B -> C
+      {3.2, code("12")},  // C -> B after 0.2 s: a reversal (back to what came before C)
+  };
+  EXPECT_EQ(count_reversals(code("21"), changes, 0.5), 2u);
+  EXPECT_EQ(count_reversals(code("21"), changes, 0.25), 1u);
+  EXPECT_EQ(count_reversals(code("21"), {}, 0.5), 0u);
+}
+
+// The follower of the screen loads the truck in novel placements, at expert pace, without
+// spilling, reversals or stand-stills longer than the experts' holds (the targets, on a
+// small sample; the 100-placement figures are in docs/performance.md).
+TEST(Rehearsal, FollowingTheScreenLoadsTheTruck) {
+  const sim::World& world = sim::world("excavator");
+  const InstructionPolicy policy = trained(world);
+  const double expert = demo_cycle_time(world, expert_demos(world), "iso");
+  ASSERT_GT(expert, 5.0);
+  ASSERT_LT(expert, 30.0);
+  for (const double reaction : {0.04, 0.32}) {
+    SCOPED_TRACE("reaction " + std::to_string(reaction));
+    RehearsalConfig config;
+    config.placements = 12;
+    config.reaction = reaction;
+    config.seed = 5;
+    const RehearsalResult r = rehearse(policy, world, config, expert);
+    EXPECT_GE(r.completion, 0.95);
+    EXPECT_LE(r.cycle_ratio, 1.3);
+    EXPECT_LE(r.spills_per_load, 0.05);
+    EXPECT_LE(r.reversals_per_minute, 1.0);
+    EXPECT_LE(r.longest_still, r.longest_expert_hold);
+    EXPECT_EQ(r.dumps, r.cycles_done);
+  }
+}
+
+TEST(Rehearsal, SameSeedSameResultOtherSeedOtherPlacements) {
+  const sim::World& world = sim::world("excavator");
+  const InstructionPolicy policy = trained(world);
+  RehearsalConfig config;
+  config.placements = 3;
+  const RehearsalResult a = rehearse(policy, world, config, 10.0);
+  const RehearsalResult b = rehearse(policy, world, config, 10.0);
+  ASSERT_EQ(a.placements.size(), b.placements.size());
+  for (std::size_t p = 0; p < a.placements.size(); ++p) {
+    EXPECT_EQ(a.placements[p].duration, b.placements[p].duration);
+    EXPECT_EQ(a.placements[p].changes, b.placements[p].changes);
+  }
+  config.seed = 2;
+  const RehearsalResult c = rehearse(policy, world, config, 10.0);
+  EXPECT_NE(a.simulated_time, c.simulated_time);
+}
+
+TEST(Rehearsal, RejectsEmptyRuns) {
+  const sim::World& world = sim::world("excavator");
+  const InstructionPolicy policy = trained(world);
+  RehearsalConfig config;
+  config.placements = 0;
+  EXPECT_THROW(rehearse(policy, world, config, 10.0), std::invalid_argument);
+  config.placements = 1;
+  config.cycles = 0;
+  EXPECT_THROW(rehearse(policy, world, config, 10.0), std::invalid_argument);
+}
+
+// The experts' reference cycle is judged by the world's own rules on the recorded joints: the
+// cycles add up to the time from each demo's start to its last dump, which the ground truth
+// places between the start of the last cycle's "dump" phase and the start of its "raise".
+TEST(Rehearsal, ExpertCycleComesFromTheDemonstrations) {
+  const sim::World& world = sim::world("excavator");
+  sim::SimOptions options;
+  options.demos = 2;
+  options.cycles = 3;
+  const sim::SimulatedDataset ds = world.simulate(options);
+  const auto phase = [&](const char* name) {
+    return static_cast<int>(std::find(ds.phase_names.begin(), ds.phase_names.end(), name) -
+                            ds.phase_names.begin());
+  };
+  std::vector<Demonstration> demos;
+  double lower = 0.0, upper = 0.0;
+  for (const auto& d : ds.demos) {
+    demos.push_back(d.demo);
+    for (const sim::PhaseStart& p : d.phase_starts) {
+      if (p.cycle != options.cycles - 1) continue;
+      if (p.phase == phase("dump")) lower += d.demo.time[p.sample] - d.demo.time.front();
+      if (p.phase == phase("raise")) upper += d.demo.time[p.sample] - d.demo.time.front();
+    }
+  }
+  ASSERT_GT(lower, 0.0);
+  const double cycle = demo_cycle_time(world, demos, "iso");
+  EXPECT_GE(cycle * 6.0, lower);
+  EXPECT_LE(cycle * 6.0, upper);
+}
+
+}  // namespace

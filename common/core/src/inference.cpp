@@ -153,14 +153,14 @@ double Instructor::approach_rate(std::size_t k, const Eigen::VectorXd& v,
 }
 
 Instructor::Reach Instructor::reach(std::size_t k, const Eigen::VectorXd& v,
-                                    const Eigen::VectorXd& q) const {
+                                    const Eigen::VectorXd& q, double horizon) const {
   Reach r;
   r.best_m2 = mahalanobis2(k, robot_.forward_kinematics(q));
   r.enter_time = r.best_m2 <= policy_.params.guidance.arrive_mahalanobis2
                      ? 0.0
                      : std::numeric_limits<double>::infinity();
   Eigen::VectorXd at = q;
-  const int steps = static_cast<int>(std::ceil(kLookAhead / sample_period_));
+  const int steps = static_cast<int>(std::ceil(horizon / sample_period_ - 1e-9));
   for (int s = 1; s <= steps; ++s) {
     for (Eigen::Index j = 0; j < at.size(); ++j) {
       const JointSpec& spec = robot_.joints[static_cast<std::size_t>(j)];
@@ -272,7 +272,7 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
       if (excluded(edge.primitive) || blocked(i, q)) continue;
       const double m2 = mahalanobis2(edge.to, pose);
       if (m2 <= g.arrive_mahalanobis2) continue;  // already there
-      const Reach r = reach(edge.to, velocity_[i], q);
+      const Reach r = reach(edge.to, velocity_[i], q, kLookAhead);
       // A move shorter than the operator's reaction would be overshot, unless it is already
       // under way (the operator's own move being adopted).
       if (!(r.best_m2 <= (1.0 - kMinGain) * m2) || (!under_way && r.best_time < lead())) continue;
@@ -300,7 +300,7 @@ bool Instructor::closed_loop(int target, const Eigen::VectorXd& q, Candidate& ou
   for (std::size_t i = 0; i < policy_.primitive_count(); ++i) {
     const PrimitiveCode code = policy_.primitives[i].code;
     if (code == still_ || excluded(code) || blocked(i, q)) continue;
-    const Reach r = reach(k, velocity_[i], q);
+    const Reach r = reach(k, velocity_[i], q, kLookAhead);
     // A move shorter than the operator's reaction would be overshot: not worth instructing.
     if (r.best_m2 < best && r.best_time >= lead()) {
       best = r.best_m2;
@@ -610,9 +610,12 @@ const Instruction& Instructor::step(double time, const double* position, const d
     // when it does). Stopping at the region's edge instead would leave every arrival short on
     // the side it came from.
     const double arrive = g.arrive_mahalanobis2;
-    const Reach ahead = reach(target, v, q);
+    // Only whether the closest approach comes within the lead matters here, so the look-ahead
+    // stops just past it (a few forward-kinematics calls per sample instead of the full 3 s).
+    const double horizon = lead() + 2.0 * sample_period_;
+    const Reach ahead = reach(target, v, q, horizon);
     const bool instruction_done =
-        is_blocked || reach(target, velocity_[idx], q).best_time <= lead();
+        is_blocked || reach(target, velocity_[idx], q, horizon).best_time <= lead();
     if (ahead.best_time <= lead() && ahead.best_m2 <= arrive) {
       // Plan from where the operator will be when they act on the next instruction.
       plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.best_time));

@@ -113,7 +113,9 @@ class Instructor {
     double best_m2 = 0.0;     ///< squared Mahalanobis distance there
     double enter_time = 0.0;  ///< [s]
   };
-  Reach reach(std::size_t k, const Eigen::VectorXd& v, const Eigen::VectorXd& q) const;
+  /// horizon [s]: how far to look (a closest approach later than it is reported at it).
+  Reach reach(std::size_t k, const Eigen::VectorXd& v, const Eigen::VectorXd& q,
+              double horizon) const;
   bool blocked(std::size_t i, const Eigen::VectorXd& q) const;
   /// Joint positions after moving with v [rad/s] for dt [s], stopped at the limits.
   Eigen::VectorXd advance(const Eigen::VectorXd& q, const Eigen::VectorXd& v, double dt) const;

@@ -548,21 +548,23 @@ TEST_F(BenchTest, PolicyServerReportsNoTaskAndStaleState) {
   send(3);
   EXPECT_TRUE(wait_for(msg::INSTRUCTION_OK, 3s));
   EXPECT_NE(log_of("ps").find("no object 'truck'"), std::string::npos) << log_of("ps");
-  // Bad input on the wire: NaN velocity, NaN pose, wrong joint count. Each is answered as
-  // bad-state and the server goes on serving the next good sample.
+  // Bad input on the wire: NaN velocity, NaN pose, wrong joint count, NaN position, missing
+  // positions. Each is answered as bad-state and the server goes on serving the next good sample.
   auto send_bad = [&](int kind) {
     msg::RobotState st;
     st.robot_id("r7");
     st.stamp(0.04 * static_cast<double>(seq));
     st.sequence_number(seq++);
     st.velocity(kind == 2 ? std::vector<double>{0.0, 0.0} : std::vector<double>{0.0, 0.0, 0.0, 0.0});
+    if (kind != 4) st.position(std::vector<double>{0.0, 0.5, -1.0, -1.0});
+    if (kind == 3) st.position()[2] = std::nan("");
     if (kind == 0) st.velocity()[1] = std::nan("");
     st.pose().x(kind == 1 ? std::nan("") : 0.4);
     st.pose().z(0.1);
     ASSERT_EQ(states.write(st), ReturnCode_t::RETCODE_OK);
     std::this_thread::sleep_for(40ms);
   };
-  for (int kind = 0; kind < 3; ++kind) {
+  for (int kind = 0; kind < 5; ++kind) {
     send_bad(kind);
     EXPECT_TRUE(wait_for(msg::INSTRUCTION_BAD_STATE, 3s)) << "kind " << kind << log_of("ps");
   }
@@ -571,6 +573,8 @@ TEST_F(BenchTest, PolicyServerReportsNoTaskAndStaleState) {
   EXPECT_NE(log_of("ps").find("velocity 1 not finite"), std::string::npos) << log_of("ps");
   EXPECT_NE(log_of("ps").find("end-effector pose not finite"), std::string::npos);
   EXPECT_NE(log_of("ps").find("2 velocities, the robot has 4 joints"), std::string::npos);
+  EXPECT_NE(log_of("ps").find("position 2 not finite"), std::string::npos);
+  EXPECT_NE(log_of("ps").find("0 positions, the robot has 4 joints"), std::string::npos);
   EXPECT_EQ(server.stop(SIGTERM, 2s), std::optional<int>(0)) << log_of("ps");
 }
 

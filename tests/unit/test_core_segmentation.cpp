@@ -145,5 +145,40 @@ TEST(Segmentation, RejectsBadParameters) {
   EXPECT_THROW(fit_segmentation(robot, demos, bad), std::invalid_argument);
 }
 
+// Run lengths are judged in samples, with one tolerance offline and live: 60 identical
+// 2-sample bursts (2 samples last 2 periods = 0.08 s = min_duration at 25 Hz) at different
+// positions of one recording all survive the merge, whatever the rounding of t[i+2] - t[i]. With
+// a plain `duration < min_duration` 35 of them were merged away.
+TEST(Segmentation, DurationThresholdCountsSamplesNotRounding) {
+  const PrimitiveCode still = primitive_from_string("22", 2), burst = primitive_from_string("12", 2);
+  std::vector<PrimitiveCode> labels;
+  std::vector<double> time;
+  for (int b = 0; b < 60; ++b) {
+    for (int i = 0; i < 3 + b % 7; ++i) labels.push_back(still);
+    labels.push_back(burst);
+    labels.push_back(burst);
+  }
+  labels.push_back(still);
+  labels.push_back(still);
+  labels.push_back(still);
+  for (std::size_t i = 0; i < labels.size(); ++i) time.push_back(0.04 * static_cast<double>(i));
+  const Eigen::MatrixXd pose = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(labels.size()), 4);
+  const auto segs = segment_labels(labels, time, 0.08, 0, pose);
+  std::size_t bursts = 0;
+  for (const Segment& s : segs) {
+    if (s.primitive == burst) {
+      ++bursts;
+      EXPECT_EQ(s.end - s.begin, 2u);
+    }
+  }
+  EXPECT_EQ(bursts, 60u);
+  // Live: the same 2 samples are what the debounce needs.
+  EXPECT_EQ(min_duration_samples(0.08, 1.0 / 25.0), 2);
+  EXPECT_EQ(min_duration_samples(0.08, 0.04), 2);
+  EXPECT_EQ(min_duration_samples(0.081, 0.04), 3);
+  EXPECT_EQ(min_duration_samples(0.0, 0.04), 1);
+  EXPECT_EQ(min_duration_samples(0.08, 1.0 / 30.0), 3);
+}
+
 }  // namespace
 }  // namespace coteach

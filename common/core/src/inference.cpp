@@ -73,9 +73,7 @@ Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
     log_norm_.push_back(-0.5 * (log_det + kPoseDim * std::log(2.0 * std::numbers::pi)));
   }
   sample_period_ = robot.sample_rate > 0 ? 1.0 / robot.sample_rate : 0.04;
-  // A run of k samples lasts k sample periods; the tolerance keeps 0.08 s at 25 Hz at 2 samples.
-  min_samples_ = std::max(
-      1, static_cast<int>(std::ceil(policy.params.segmentation.min_duration / sample_period_ - 1e-6)));
+  min_samples_ = min_duration_samples(policy.params.segmentation.min_duration, sample_period_);
   still_ = stationary_primitive(policy.dof);
   const auto dof = static_cast<Eigen::Index>(robot.dof());
   for (const PrimitiveInfo& info : policy.primitives) {

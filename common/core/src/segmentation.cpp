@@ -429,6 +429,11 @@ std::vector<PrimitiveCode> classify_samples(const SegmentationModel& model,
   return labels;
 }
 
+int min_duration_samples(double min_duration, double sample_period) {
+  return std::max(1, static_cast<int>(std::ceil((min_duration - kDurationTolerance) /
+                                                sample_period)));
+}
+
 std::vector<Segment> segment_labels(const std::vector<PrimitiveCode>& labels,
                                     const std::vector<double>& time, double min_duration,
                                     std::size_t demo_index, const Eigen::MatrixXd& pose) {
@@ -463,7 +468,9 @@ std::vector<Segment> segment_labels(const std::vector<PrimitiveCode>& labels,
   std::set<Key> queue;
   if (min_duration > 0.0) {
     for (long id = 0; id < static_cast<long>(runs.size()); ++id) {
-      if (duration(runs[id]) < min_duration) queue.insert({duration(runs[id]), runs[id].begin, id});
+      if (duration(runs[id]) < min_duration - kDurationTolerance) {
+        queue.insert({duration(runs[id]), runs[id].begin, id});
+      }
     }
   }
   auto unlink = [&](long id) {
@@ -518,7 +525,9 @@ std::vector<Segment> segment_labels(const std::vector<PrimitiveCode>& labels,
       tr.begin = runs[p].begin;
       unlink(p);
     }
-    if (duration(tr) < min_duration) queue.insert({duration(tr), tr.begin, target});
+    if (duration(tr) < min_duration - kDurationTolerance) {
+      queue.insert({duration(tr), tr.begin, target});
+    }
   }
   for (const auto& r : runs) {
     if (!r.alive) continue;

@@ -13,6 +13,15 @@
 
 namespace coteach {
 
+/// [s] Timestamps carry rounding (t[i+2] - t[i] of a 25 Hz recording is 0.08 +- 1e-17): a run
+/// counts as lasting min_duration when it falls short of it by less than this. The one tolerance
+/// for the offline merge and the live debounce, so both keep the same runs.
+inline constexpr double kDurationTolerance = 1e-6;
+
+/// Samples a live run needs to last min_duration [s] at the given sample period [s] (a run of k
+/// samples lasts k periods), at least 1.
+int min_duration_samples(double min_duration, double sample_period);
+
 struct SegmentationParams {
   /// Stationary when the posterior p(r_j = 2 | v) exceeds eta (0 < eta < 1).
   double eta = 0.5;

@@ -37,6 +37,7 @@ TrainerConfig load_trainer_config(const app::LaunchOptions& options) {
   m.optional("republish_newest", c.republish_newest);
   m.optional("status_period_ms", c.status_period_ms);
   if (c.status_period_ms < 10) m.fail("status_period_ms", "must be >= 10");
+  read_publish_gate(m.child("publish_gate"), c.publish_gate);
   m.finish();
   return c;
 }
@@ -111,6 +112,8 @@ TrainedText SegmentCollector::train(const PolicyParams& params) const {
   out.text = io::policy_to_yaml(policy);
   out.content_hash = text_content_hash(out.text);
   out.summary = policy.summary;
+  out.policy = std::move(policy);
+  out.robot = robot;
   return out;
 }
 
@@ -134,7 +137,8 @@ std::pair<app::StoreEntry, bool> store_if_new(const std::filesystem::path& store
 // ---------------------------------------------------------------------------------------------
 // TrainerNode
 
-TrainerNode::TrainerNode(TrainerConfig config) : config_(std::move(config)) {
+TrainerNode::TrainerNode(TrainerConfig config)
+    : config_(std::move(config)), gate_(config_.publish_gate) {
   if (!config_.params.empty()) params_ = io::load_policy_params(config_.params);
   participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
   auto& p = *participant_;
@@ -154,6 +158,16 @@ TrainerNode::TrainerNode(TrainerConfig config) : config_(std::move(config)) {
   spdlog::info("trainer '{}' on domain {} ({}): model store {}", config_.common.name,
                config_.common.network.domain, dds::to_string(config_.common.network.mode),
                config_.model_store.string());
+  const PublishGateConfig& g = config_.publish_gate;
+  if (g.enabled) {
+    spdlog::info("publish gate: rehearsal in world '{}' on {} placements x {} cycles (seed {}, "
+                 "reaction {} s); publish if completion >= {}, cycle ratio <= {}, spills per "
+                 "load <= {}, reversals per minute <= {}",
+                 g.world, g.placements, g.cycles, g.seed, g.reaction, g.completion,
+                 g.max_cycle_ratio, g.max_spills_per_load, g.max_reversals_per_minute);
+  } else {
+    spdlog::info("publish gate disabled: every stored version is published");
+  }
 }
 
 TrainerNode::~TrainerNode() {
@@ -191,6 +205,75 @@ void TrainerNode::publish(const app::StoreEntry& entry, const std::string& robot
                m.content_hash().substr(0, 12), robot_name);
 }
 
+bool TrainerNode::gate_and_publish(const app::StoreEntry& entry, const InstructionPolicy& policy,
+                                   const RobotModel* robot, const std::string& text) {
+  if (!gate_.enabled()) {
+    publish(entry, policy.robot_name, text);
+    return true;
+  }
+  auto verdict = verdicts_.find(entry.version);
+  if (verdict == verdicts_.end()) {
+    ++counters_["rehearsals"];
+    const GateResult g = gate_.evaluate(policy, robot, [this] { return stop_requested(); });
+    std::string why;
+    if (!g.passed) {
+      why = "version " + std::to_string(entry.version) + " held back: " + g.reason_text() +
+            " (rehearsal on " + std::to_string(config_.publish_gate.placements) + " placements)";
+    }
+    spdlog::info("version {} rehearsal: {}: {}", entry.version, g.figures_text(),
+                 g.passed ? "passed" : "held back");
+    verdict = verdicts_.emplace(entry.version, std::make_pair(g.passed, why)).first;
+    if (!g.passed) {
+      ++counters_["versions_held_back"];
+      spdlog::warn("{}", why);
+    }
+  }
+  if (!verdict->second.first) {
+    last_error_ = verdict->second.second;
+    return false;
+  }
+  publish(entry, policy.robot_name, text);
+  return true;
+}
+
+void TrainerNode::republish_stored() {
+  if (!republish_retry_) return;
+  republish_retry_ = false;
+  while (!republish_candidates_.empty() && !stop_requested()) {
+    const app::StoreEntry entry = republish_candidates_.front();
+    std::string text;
+    std::optional<InstructionPolicy> policy;
+    try {
+      text = io::read_text_file(entry.path);
+      policy = io::parse_policy(text, entry.path.string(), nullptr);
+    } catch (const std::exception& e) {
+      last_error_ = "stored version " + std::to_string(entry.version) + " unusable: " + e.what();
+      spdlog::error("{}", last_error_);
+      republish_candidates_.erase(republish_candidates_.begin());
+      continue;
+    }
+    const RobotModel* robot = nullptr;
+    if (!gate_.rehearses_without_description(policy->robot_hash)) {
+      const auto it = robots_.find(policy->robot_hash);
+      if (it == robots_.end()) {
+        if (!republish_waiting_logged_) {
+          spdlog::info("stored version {} (robot '{}') is republished once a dataset announces "
+                       "its robot: the publish gate needs the description to rehearse it",
+                       entry.version, policy->robot_name);
+          republish_waiting_logged_ = true;
+        }
+        return;
+      }
+      robot = &it->second;
+    }
+    republish_candidates_.erase(republish_candidates_.begin());
+    if (gate_and_publish(entry, *policy, robot, text)) {
+      republish_candidates_.clear();
+      return;
+    }
+  }
+}
+
 void TrainerNode::train_and_publish(const std::string& name, Dataset& d) {
   d.trained_revision = d.collector.revision();
   d.trained_model_hash = d.collector.model_hash();
@@ -211,8 +294,14 @@ void TrainerNode::train_and_publish(const std::string& name, Dataset& d) {
     } else {
       spdlog::info("unchanged policy: already stored as version {}", entry.version);
     }
-    if (entry.version != published_version_) publish(entry, trained.robot_name, trained.text);
     last_error_.clear();
+    if (entry.version != published_version_) {
+      // A newer version decides; what the start-up republish was still looking at is older.
+      republish_candidates_.clear();
+      gate_and_publish(entry, trained.policy, &trained.robot, trained.text);
+    }
+  } catch (const GateStopped&) {
+    spdlog::info("stop requested during a rehearsal: the version is stored, not published");
   } catch (const std::exception& e) {
     // The previous version stays published; the error is reported until a training succeeds.
     ++counters_["trainings_failed"];
@@ -231,7 +320,10 @@ void TrainerNode::run() {
   publish_status(msg::SERVICE_STARTING);
   if (config_.republish_newest) {
     const auto entries = app::scan_store(config_.model_store);
-    if (!entries.empty()) {
+    if (gate_.enabled()) {
+      republish_candidates_.assign(entries.rbegin(), entries.rend());
+      republish_retry_ = true;
+    } else if (!entries.empty()) {
       try {
         const std::string text = io::read_text_file(entries.back().path);
         const InstructionPolicy p = io::parse_policy(text, entries.back().path.string(), nullptr);
@@ -250,7 +342,24 @@ void TrainerNode::run() {
       if (wanted(a->dataset()) && datasets_[a->dataset()].collector.announce(*a)) {
         spdlog::info("dataset '{}' revision {}: {} demos announced", a->dataset(), a->revision(),
                      a->demos().size());
+        if (!robots_.count(a->robot_hash())) {
+          try {
+            RobotModel r = io::parse_robot(a->robot_description(),
+                                           "dataset '" + a->dataset() + "' robot");
+            if (io::robot_hash(r) == a->robot_hash()) {
+              robots_.emplace(a->robot_hash(), r);
+              republish_retry_ = true;
+            }
+          } catch (const std::exception&) {
+            // training this dataset reports it
+          }
+        }
       }
+    }
+    try {
+      republish_stored();
+    } catch (const GateStopped&) {
+      break;
     }
     while (auto m = model_in_->try_take()) {
       if (wanted(m->dataset())) datasets_[m->dataset()].collector.add(*m);

@@ -25,6 +25,12 @@ target_link_libraries(test_policy_switch PRIVATE coteach_policy_server coteach_s
 gtest_discover_tests(test_policy_switch WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 120 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 
+# The trainer's publish gate: rehearsals in a simulated world, no DDS traffic.
+add_executable(test_publish_gate test_publish_gate.cpp)
+target_link_libraries(test_publish_gate PRIVATE coteach_trainer coteach_sim GTest::gtest_main)
+gtest_discover_tests(test_publish_gate WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS unit TIMEOUT 300 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
 # Bench: the real service binaries as processes.
 add_executable(test_bench_services test_bench_services.cpp)
 target_link_libraries(test_bench_services PRIVATE coteach_policy_server coteach_sim_node coteach_sim

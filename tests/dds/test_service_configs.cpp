@@ -37,6 +37,9 @@ TEST(ServiceConfigs, ExamplesLoad) {
   EXPECT_EQ(in.journal, in.dataset_dir / "journal.jsonl");
   EXPECT_EQ(segmenter::load_segmenter_config(with("segmenter.yaml")).request_period_ms, 1000);
   EXPECT_TRUE(tr.retrain);
+  EXPECT_TRUE(tr.publish_gate.enabled);
+  EXPECT_EQ(tr.publish_gate.world, "excavator");
+  EXPECT_EQ(tr.publish_gate.placements, 20);
   const auto site = policy_server::load_policy_server_config(with("site-example.yaml"));
   EXPECT_EQ(site.common.network.mode, dds::NetworkMode::kSite);
   EXPECT_EQ(site.common.network.discovery_server, "10.20.0.2:11811");

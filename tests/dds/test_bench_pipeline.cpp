@@ -1,6 +1,7 @@
 // Bench tests of the training pipeline as separate processes: ingest -> segmenter -> trainer ->
 // policy server over loopback DDS, compared byte for byte with offline training (`coteach
-// train`), and recovering from kill -9 of the segmenter and of the trainer.
+// train`), recovering from kill -9 of the segmenter and of the trainer, and the trainer's publish
+// gate holding back a stored version whose instructions cannot load the truck.
 #include <gtest/gtest.h>
 
 #include <csignal>
@@ -29,6 +30,7 @@ enum PipelineDomain : int {
   kDomainPipelineKillSegmenter = 221,
   kDomainPipelineKillTrainer = 222,
   kDomainPipelineWireRobot = 223,
+  kDomainPipelineGate = 224,
 };
 
 class PipelineTest : public BenchTest {
@@ -43,20 +45,22 @@ class PipelineTest : public BenchTest {
     return read_file(out);
   }
 
-  void launch_pipeline(const std::string& ingest_extra = "") {
+  void launch_pipeline(const std::string& ingest_extra = "",
+                       const std::string& trainer_extra = "") {
     launch(kIngestExe, write_config("ingest", "dataset_dir: data\nwatch_period_ms: 200\n" +
                                                   ingest_extra),
            "ingest");
     launch_segmenter();
-    launch_trainer();
+    launch_trainer(trainer_extra);
   }
   ChildProcess& launch_segmenter() {
     return launch(kSegmenterExe,
                   write_config("segmenter", "request_period_ms: 300\nstatus_period_ms: 100\n"),
                   "segmenter");
   }
-  ChildProcess& launch_trainer() {
-    return launch(kTrainerExe, write_config("trainer", "model_store: store\n"), "trainer");
+  ChildProcess& launch_trainer(const std::string& extra = "") {
+    return launch(kTrainerExe, write_config("trainer", "model_store: store\n" + extra),
+                  "trainer");
   }
 
   /// Waits (bounded) until the store holds `count` versions; returns their texts.
@@ -240,6 +244,69 @@ TEST_F(PipelineTest, TrainerKilledMidDatasetGivesTheSamePolicy) {
       << log_of("ingest");
   std::this_thread::sleep_for(1s);
   EXPECT_EQ(app::scan_store(dir_ / "store").size(), 2u) << logs();
+}
+
+// A policy trained with a subgoal arrival radius so large that no subgoal is ever left behind:
+// the trainer stores it (the store keeps everything) but does not publish it, and its status
+// says which threshold failed with the measured figure. The same store with the gate disabled
+// publishes it, as before the gate.
+TEST_F(PipelineTest, PolicyThatCannotTeachIsStoredButNotPublished) {
+  open_participant(kDomainPipelineGate);
+  write_sim_dataset(dir_ / "data", robot_, 75);
+  std::ofstream(dir_ / "broken.yaml") << "guidance:\n  arrive_mahalanobis2: 1.0e6\n";
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
+                                                   dds::qos::latest_reader(), 1024);
+  dds::Reader<msg::PolicyModelPubSubType> models(*participant_, dds::topics::kPolicyModel,
+                                                 dds::qos::latest_reader(), 16);
+  auto& server = launch(kPolicyServerExe,
+                        write_config("ps", "robot: " + kRobotFile.string() +
+                                               "\nstatus_period_ms: 100\n"),
+                        "ps");
+  launch_pipeline("", "params: broken.yaml\nstatus_period_ms: 100\n");
+  const auto got = wait_store(1, 60s);
+  ASSERT_EQ(got.size(), 1u) << logs();
+  const auto held = wait_status(
+      status, "trainer",
+      [](const msg::ServiceStatus& s) {
+        return s.last_error().find("version 1 held back") != std::string::npos;
+      },
+      30s);
+  ASSERT_TRUE(held.has_value()) << logs();
+  std::printf("trainer status: %s\n", held->last_error().c_str());
+  EXPECT_NE(held->last_error().find("completion 0.000 < 0.9"), std::string::npos)
+      << held->last_error();
+  EXPECT_NE(held->last_error().find("(rehearsal on 20 placements)"), std::string::npos)
+      << held->last_error();
+  EXPECT_EQ(held->state(), msg::SERVICE_DEGRADED);
+  EXPECT_EQ(held->policy_version(), 0u);
+  for (const auto& c : held->counters()) {
+    if (c.name() == "versions_published") {
+      EXPECT_EQ(c.value(), 0u);
+    }
+  }
+  // The decision came before that status on the trainer's one thread: a published model would
+  // have been written (durably) before it.
+  EXPECT_FALSE(models.take(300ms).has_value()) << "a held-back version was published";
+  const std::string trainer_log = log_of("trainer");
+  EXPECT_NE(trainer_log.find("version 1 rehearsal: world excavator, 20 placements: completion "
+                             "0.000 (0/60 cycles)"),
+            std::string::npos)
+      << trainer_log;
+  EXPECT_TRUE(server.running());
+
+  // The gate disabled: the stored version is published (republish_newest), the server serves it.
+  ChildProcess* trainer = children_[3].get();
+  EXPECT_EQ(trainer->stop(SIGTERM, 5s), std::optional<int>(0)) << log_of("trainer");
+  launch_trainer("params: broken.yaml\npublish_gate: {enabled: false}\n");
+  ASSERT_TRUE(wait_status(status, "ps", [](const auto& s) { return s.policy_version() == 1; },
+                          20s))
+      << log_of("ps") << log_of("trainer");
+  EXPECT_EQ(app::scan_store(dir_ / "store").size(), 1u);
+  for (auto& c : children_) {
+    if (c->running()) {
+      EXPECT_EQ(c->stop(SIGTERM, 2s), std::optional<int>(0)) << logs();
+    }
+  }
 }
 
 // Policies on the wire that the policy server must not serve: trained for another robot under

@@ -142,6 +142,14 @@ std::vector<std::string> load_newest_from_store(PolicySwitch& policies,
   std::vector<std::string> messages;
   const auto entries = scan_store(dir);
   for (auto it = entries.rbegin(); it != entries.rend(); ++it) {
+    if (app::is_held_back(*it)) {
+      // The trainer's publish gate found that this version's instructions do not carry the
+      // task: never served, not even as the fallback.
+      messages.push_back("version " + std::to_string(it->version) +
+                         " skipped: held back by the trainer's publish gate (" +
+                         app::held_back_marker(*it).string() + ")");
+      continue;
+    }
     std::ifstream in(it->path, std::ios::binary);
     std::ostringstream text;
     text << in.rdbuf();

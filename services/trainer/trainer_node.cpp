@@ -226,6 +226,7 @@ bool TrainerNode::gate_and_publish(const app::StoreEntry& entry, const Instructi
     if (!g.passed) {
       ++counters_["versions_held_back"];
       spdlog::warn("{}", why);
+      app::mark_held_back(entry, why);
     }
   }
   if (!verdict->second.first) {

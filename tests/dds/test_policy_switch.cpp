@@ -168,6 +168,16 @@ TEST_F(PolicySwitchTest, StoreScanPicksNewestValidVersion) {
   EXPECT_EQ(messages.size(), 2u);  // 3 rejected, 2 accepted
   ASSERT_NE(s.active(), nullptr);
   EXPECT_EQ(s.active()->version, 2u);
+  // A version the trainer's publish gate held back is skipped: 3 rejected, 2 skipped, 1 served.
+  app::mark_held_back(entries[1], "version 2 held back: completion 0.1 < 0.9");
+  EXPECT_TRUE(app::is_held_back(entries[1]));
+  EXPECT_EQ(scan_store(dir).size(), 3u);  // the marker is not a version
+  PolicySwitch t(*robot_);
+  const auto skipped = load_newest_from_store(t, dir);
+  ASSERT_EQ(skipped.size(), 3u);
+  EXPECT_NE(skipped[1].find("held back"), std::string::npos) << skipped[1];
+  ASSERT_NE(t.active(), nullptr);
+  EXPECT_EQ(t.active()->version, 1u);
   EXPECT_TRUE(scan_store(dir / "missing").empty());
   std::filesystem::remove_all(dir);
 }

@@ -9,6 +9,19 @@
 
 namespace coteach::app {
 
+std::filesystem::path held_back_marker(const StoreEntry& entry) {
+  std::filesystem::path p = entry.path;
+  return p.replace_extension(".held");
+}
+
+bool is_held_back(const StoreEntry& entry) {
+  return std::filesystem::exists(held_back_marker(entry));
+}
+
+void mark_held_back(const StoreEntry& entry, const std::string& reason) {
+  io::write_file_atomic(held_back_marker(entry), reason + "\n");
+}
+
 std::string store_file_name(std::uint64_t version) {
   char buf[48];
   std::snprintf(buf, sizeof buf, "policy-v%06llu.yaml", static_cast<unsigned long long>(version));

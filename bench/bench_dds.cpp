@@ -537,7 +537,8 @@ Workload make_workload(const fs::path& robot_file) {
   m.policy_version(1);
   m.policy_hash(policy_message(w, 1).content_hash());
   m.status(msg::INSTRUCTION_OK);
-  policy_server::fill_instruction(instructor.last(), w.robot, *w.robot.find_pattern("iso"), m);
+  policy_server::fill_instruction(instructor.last(), w.robot, *w.robot.find_pattern("iso"),
+                                  instructor.policy().object_names, m);
   w.instruction_bytes = serialized_size<msg::InstructionPubSubType>(m);
   msg::RobotState s = make_state(w.demo, keep);
   s.stamp(1.0);

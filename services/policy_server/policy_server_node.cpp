@@ -37,6 +37,15 @@ std::string state_problem(const msg::RobotState& state, std::size_t dof) {
   return {};
 }
 
+msg::ObjectFramePose object_frame_pose(const ObjectState& s) {
+  msg::ObjectFramePose p;
+  p.x(s[0]);
+  p.y(s[1]);
+  p.z(s[2]);
+  p.pitch(s[3]);
+  return p;
+}
+
 }  // namespace
 
 PolicyServerConfig load_policy_server_config(const app::LaunchOptions& options) {
@@ -57,7 +66,7 @@ PolicyServerConfig load_policy_server_config(const app::LaunchOptions& options) 
 }
 
 void fill_instruction(const Instruction& in, const RobotModel& robot, const ControlPattern& pattern,
-                      msg::Instruction& out) {
+                      const std::vector<std::string>& object_names, msg::Instruction& out) {
   const std::size_t dof = robot.dof();
   out.subgoal(in.subgoal);
   out.in_region(in.in_region);
@@ -88,6 +97,21 @@ void fill_instruction(const Instruction& in, const RobotModel& robot, const Cont
   out.erroneous(in.erroneous);
   out.changed(in.changed);
   out.confidence(in.confidence);
+
+  const InstructionTarget& t = in.target;
+  msg::InstructionTarget target;
+  target.subgoal(t.subgoal);
+  target.object(t.subgoal >= 0 && t.object < object_names.size() ? object_names[t.object] : "");
+  target.pose(object_frame_pose(t.pose));
+  target.offset(object_frame_pose(t.offset));
+  target.distance(t.distance);
+  target.pitch_error(t.pitch_error);
+  target.progress(t.progress);
+  target.timed(t.timed);
+  target.time_remaining(t.time_remaining);
+  out.target(std::move(target));
+  out.next_primitive(in.next_ranked.empty() ? "" : primitive_to_string(in.next_ranked.front(), dof));
+  out.plan_event(plan_event_name(in.event));
 }
 
 PolicyServerNode::PolicyServerNode(PolicyServerConfig config)
@@ -396,7 +420,7 @@ void PolicyServerNode::handle_state(const msg::RobotState& state) {
   } else {
     const Instruction& ins =
         s.instructor->step(state.stamp(), state.position().data(), state.velocity().data());
-    fill_instruction(ins, robot_, *pattern_, out);
+    fill_instruction(ins, robot_, *pattern_, s.instructor->policy().object_names, out);
     out.status(msg::INSTRUCTION_OK);
   }
   if (instruction_out_->write(out) == ReturnCode_t::RETCODE_OK) {

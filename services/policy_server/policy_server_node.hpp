@@ -51,8 +51,10 @@ struct PolicyServerConfig {
 PolicyServerConfig load_policy_server_config(const app::LaunchOptions& options);
 
 /// Converts one core instruction for the wire (robot, stamps and policy fields are the caller's).
+/// object_names: the policy's object list (InstructionPolicy::object_names), which the target's
+/// object indexes.
 void fill_instruction(const Instruction& in, const RobotModel& robot, const ControlPattern& pattern,
-                      msg::Instruction& out);
+                      const std::vector<std::string>& object_names, msg::Instruction& out);
 
 class PolicyServerNode : public app::Application {
  public:

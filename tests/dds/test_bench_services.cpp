@@ -65,7 +65,7 @@ std::vector<TaskObject> objects_in_policy_order(const Demonstration& demo,
 
 /// Field-by-field comparison of a served instruction with the offline Instructor's.
 void expect_same(const msg::Instruction& got, const Instruction& want, const RobotModel& robot,
-                 const ControlPattern& pattern) {
+                 const ControlPattern& pattern, const std::vector<std::string>& object_names) {
   const std::size_t dof = robot.dof();
   EXPECT_EQ(got.subgoal(), want.subgoal);
   EXPECT_EQ(got.in_region(), want.in_region);
@@ -93,6 +93,26 @@ void expect_same(const msg::Instruction& got, const Instruction& want, const Rob
   EXPECT_EQ(got.operator_matches(), want.operator_matches);
   EXPECT_EQ(got.erroneous(), want.erroneous);
   EXPECT_EQ(got.changed(), want.changed);
+  // Where it leads, bit for bit as well.
+  const InstructionTarget& t = want.target;
+  EXPECT_EQ(got.target().subgoal(), t.subgoal);
+  EXPECT_EQ(got.target().object(), t.subgoal >= 0 ? object_names.at(t.object) : "");
+  EXPECT_EQ(got.target().pose().x(), t.pose[0]);
+  EXPECT_EQ(got.target().pose().y(), t.pose[1]);
+  EXPECT_EQ(got.target().pose().z(), t.pose[2]);
+  EXPECT_EQ(got.target().pose().pitch(), t.pose[3]);
+  EXPECT_EQ(got.target().offset().x(), t.offset[0]);
+  EXPECT_EQ(got.target().offset().y(), t.offset[1]);
+  EXPECT_EQ(got.target().offset().z(), t.offset[2]);
+  EXPECT_EQ(got.target().offset().pitch(), t.offset[3]);
+  EXPECT_EQ(got.target().distance(), t.distance);
+  EXPECT_EQ(got.target().pitch_error(), t.pitch_error);
+  EXPECT_EQ(got.target().progress(), t.progress);
+  EXPECT_EQ(got.target().timed(), t.timed);
+  EXPECT_EQ(got.target().time_remaining(), t.time_remaining);
+  EXPECT_EQ(got.next_primitive(),
+            want.next_ranked.empty() ? "" : primitive_to_string(want.next_ranked.front(), dof));
+  EXPECT_EQ(got.plan_event(), plan_event_name(want.event));
 }
 
 TEST_F(BenchTest, InstructionsEqualOfflineInstructor) {
@@ -194,7 +214,7 @@ TEST_F(BenchTest, InstructionsEqualOfflineInstructor) {
     const Instruction& want = offline.step(demo.time[i], q.data(), v.data());
     EXPECT_EQ(m.source_stamp(), demo.time[i]);
     SCOPED_TRACE("sample " + std::to_string(i));
-    expect_same(m, want, robot_, pattern);
+    expect_same(m, want, robot_, pattern, policy.object_names);
     if (HasFailure()) break;
     ++ok;
   }

@@ -24,3 +24,4 @@ deadzone: 0.05                 # |deflection| <= this = stick at rest
 stale_periods: 3               # stale banner after 3 update periods without a sample
 update_rate_hz: 25.0           # [Hz] frames pushed to the page
 accept_browser_joystick: false # publish the page's gamepad / keyboard input on rt/coteach/joystick
+tool_name: bucket              # the tool point in "until the bucket is at the truck target"

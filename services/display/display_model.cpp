@@ -49,6 +49,21 @@ nlohmann::ordered_json instruction_json(const msg::Instruction& m) {
   j["operator_matches"] = m.operator_matches();
   j["erroneous"] = m.erroneous();
   j["confidence"] = m.confidence();
+  const msg::InstructionTarget& t = m.target();
+  auto pose = [](const msg::ObjectFramePose& p) {
+    return nlohmann::ordered_json{{"x", p.x()}, {"y", p.y()}, {"z", p.z()}, {"pitch", p.pitch()}};
+  };
+  j["target"] = {{"subgoal", t.subgoal()},
+                 {"object", t.object()},
+                 {"pose", pose(t.pose())},
+                 {"offset", pose(t.offset())},
+                 {"distance", t.distance()},
+                 {"pitch_error", t.pitch_error()},
+                 {"progress", t.progress()},
+                 {"timed", t.timed()},
+                 {"time_remaining", t.time_remaining()}};
+  j["next_primitive"] = m.next_primitive();
+  j["plan_event"] = m.plan_event();
   return j;
 }
 

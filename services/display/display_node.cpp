@@ -57,6 +57,8 @@ DisplayConfig load_display_config(const app::LaunchOptions& options) {
     m.fail("update_rate_hz", "must be in [1, 100]");
   }
   m.optional("accept_browser_joystick", c.accept_browser_joystick);
+  m.optional("tool_name", c.tool_name);
+  if (c.tool_name.empty()) m.fail("tool_name", "must not be empty (the default is 'tool')");
   const RobotModel robot = load_robot_or_default(c.robot);
   if (robot.find_pattern(c.pattern) == nullptr) {
     m.fail("pattern", "robot '" + robot.name + "' has no control pattern '" + c.pattern + "'");
@@ -70,6 +72,7 @@ DisplayNode::DisplayNode(DisplayConfig config) : config_(std::move(config)) {
   view_options_.match_band = config_.match_band;
   view_options_.deadzone = config_.deadzone;
   view_options_.stale_after = config_.stale_periods / config_.update_rate_hz;
+  view_options_.tool_name = config_.tool_name;
   selected_ = config_.robot_id;
   browser_robot_ = selected_;
   if (!config_.record_file.empty()) {

@@ -42,6 +42,7 @@ struct DisplayConfig {
   int stale_periods = 3;                ///< stale after this many update periods of silence
   double update_rate_hz = 25.0;         ///< [Hz] frames pushed to the page
   bool accept_browser_joystick = false; ///< publish the page's joystick input on DDS
+  std::string tool_name = "tool";       ///< operator's word for the tool point ("bucket")
 };
 
 DisplayConfig load_display_config(const app::LaunchOptions& options);

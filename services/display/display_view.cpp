@@ -1,6 +1,7 @@
 #include "display_view.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <stdexcept>
 
@@ -34,6 +35,42 @@ const char* status_text(msg::InstructionStatus s) {
 
 nlohmann::ordered_json optional_json(const std::optional<double>& v) {
   return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr);
+}
+
+std::optional<double> finite(double v) {
+  return std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
+}
+
+/// Fixed-point text, independent of the locale: fixed(0.123, 2) = "0.12".
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v + 0.0, std::chars_format::fixed, decimals);
+  return std::string(buf, r.ptr);
+}
+
+nlohmann::ordered_json state_json(const double (&s)[4]) {
+  return {{"x", s[0]}, {"y", s[1]}, {"z", s[2]}, {"pitch", s[3]}};
+}
+
+TargetView target_view(const msg::InstructionTarget& t) {
+  TargetView v;
+  v.subgoal = t.subgoal();
+  v.object = t.object();
+  const msg::ObjectFramePose* poses[2] = {&t.pose(), &t.offset()};
+  double* out[2] = {v.pose, v.offset};
+  for (int i = 0; i < 2; ++i) {
+    const msg::ObjectFramePose& p = *poses[i];
+    const double values[4] = {p.x(), p.y(), p.z(), p.pitch()};
+    for (int k = 0; k < 4; ++k) out[i][k] = std::isfinite(values[k]) ? values[k] : 0.0;
+  }
+  v.distance = finite(t.distance());
+  v.pitch_error = finite(t.pitch_error());
+  if (std::isfinite(t.progress())) v.progress = std::clamp(t.progress(), 0.0, 1.0);
+  v.timed = t.timed();
+  if (v.timed && std::isfinite(t.time_remaining())) {
+    v.time_remaining = std::max(0.0, t.time_remaining());
+  }
+  return v;
 }
 
 }  // namespace
@@ -170,6 +207,30 @@ msg::JoystickInput parse_browser_joystick(const Layout& layout, const std::strin
   return out;
 }
 
+std::string primitive_words(const Layout& layout, const std::string& digits) {
+  if (digits.size() != layout.joints.size()) return "";
+  std::string out;
+  for (std::size_t j = 0; j < digits.size(); ++j) {
+    const char d = digits[j];
+    if (d != '1' && d != '2' && d != '3') return "";
+    if (d == '2') continue;
+    if (!out.empty()) out += ", ";
+    out += d == '1' ? layout.joints[j].positive_action : layout.joints[j].negative_action;
+  }
+  return out.empty() ? "hold still" : out;
+}
+
+std::string until_text(const TargetView& t, const std::string& tool_name) {
+  if (t.timed) {
+    return t.time_remaining ? "for " + fixed(*t.time_remaining, 1) + " s more" : "";
+  }
+  if (t.subgoal < 0) return "";
+  std::string s = "until the " + tool_name + " is at ";
+  s += t.object.empty() ? "subgoal " + std::to_string(t.subgoal) : "the " + t.object + " target";
+  if (t.distance) s += " — " + fixed(std::max(0.0, *t.distance), 2) + " m to go";
+  return s;
+}
+
 bool direction_matches(double desired, double actual, const ViewOptions& o) {
   if (std::abs(desired) <= o.deadzone) return std::abs(actual) <= o.deadzone;
   return std::abs(actual) > o.deadzone && (actual > 0) == (desired > 0);
@@ -243,6 +304,18 @@ Frame compute_frame(const Layout& layout, const FrameInput& in, const ViewOption
                              : StickState::kMismatch;
     f.sticks.push_back(std::move(sv));
   }
+
+  if (f.guidance) {
+    f.plan_event = ins->plan_event();
+    const TargetView t = target_view(ins->target());
+    if (t.timed || t.subgoal >= 0) {
+      f.until_text = until_text(t, o.tool_name);
+      f.target = t;
+      f.next_primitive = ins->next_primitive();
+      const std::string next = primitive_words(layout, f.next_primitive);
+      if (!next.empty()) f.next_text = "then: " + next;
+    }
+  }
   return f;
 }
 
@@ -303,6 +376,25 @@ nlohmann::ordered_json frame_json(const Frame& f) {
   nlohmann::ordered_json sticks = nlohmann::ordered_json::array();
   for (const auto& s : f.sticks) sticks.push_back({{"name", s.name}, {"state", to_string(s.state)}});
   j["sticks"] = sticks;
+  j["plan_event"] = f.plan_event;
+  if (f.target) {
+    const TargetView& t = *f.target;
+    j["target"] = {{"subgoal", t.subgoal},
+                   {"object", t.object},
+                   {"pose", state_json(t.pose)},
+                   {"offset", state_json(t.offset)},
+                   {"distance", optional_json(t.distance)},
+                   {"pitch_error", optional_json(t.pitch_error)},
+                   {"progress", optional_json(t.progress)},
+                   {"timed", t.timed},
+                   {"time_remaining", optional_json(t.time_remaining)}};
+  } else {
+    j["target"] = nullptr;
+  }
+  j["until_text"] = f.until_text;
+  j["progress"] = f.target ? optional_json(f.target->progress) : nlohmann::ordered_json(nullptr);
+  j["next_primitive"] = f.next_primitive;
+  j["next_text"] = f.next_text;
   return j;
 }
 

@@ -63,6 +63,9 @@ struct ViewOptions {
   /// simulated study's dead zone (docs/study.md) by default.
   double deadzone = 0.05;
   double stale_after = 0.12;  ///< [s] a topic is stale when its last sample is older
+  /// What the operator calls the robot's tool point in "until the <tool> is at ..." (the robot
+  /// description has no word for it), e.g. "bucket".
+  std::string tool_name = "tool";
   static constexpr double kMinTolerance = 0.05;
 };
 
@@ -95,6 +98,19 @@ struct StickView {
   StickState state = StickState::kNone;
 };
 
+/// Where the instruction leads (Instruction::target), as shown.
+struct TargetView {
+  std::int32_t subgoal = -1;
+  std::string object;                 ///< task object name, "" when unknown
+  double pose[4] = {0, 0, 0, 0};      ///< target in the object frame: x, y, z [m], pitch [rad]
+  double offset[4] = {0, 0, 0, 0};    ///< target minus current, same frame
+  std::optional<double> distance;     ///< [m] still to go; none when not finite
+  std::optional<double> pitch_error;  ///< [rad]
+  std::optional<double> progress;     ///< [0, 1] (clamped); none when not finite
+  bool timed = false;                 ///< lasts a time rather than leading to another subgoal
+  std::optional<double> time_remaining;  ///< [s] of a timed instruction
+};
+
 struct Frame {
   std::string robot_id;
   bool have_instruction = false;
@@ -111,6 +127,13 @@ struct Frame {
   bool guidance = false;                 ///< fresh instruction with status ok: advice shown
   std::vector<AxisView> axes;            ///< parallel to Layout::axes
   std::vector<StickView> sticks;         ///< parallel to Layout::sticks
+  /// With advice only (guidance): where the instruction leads; none = no target yet.
+  std::optional<TargetView> target;
+  /// "until the bucket is at the truck target — 0.12 m to go", "for 0.6 s more"; "" = no target.
+  std::string until_text;
+  std::string next_primitive;            ///< digits of what follows the target, "" = none
+  std::string next_text;                 ///< "then: boom up, arm in" in the operator's words
+  std::string plan_event;                ///< why the instruction last changed ("arrived", ...)
   bool stale() const { return instruction_stale || joystick_stale; }
 };
 
@@ -130,6 +153,15 @@ bool direction_matches(double desired, double actual, const ViewOptions& options
 /// [-1, 1]. Returns the sample in the layout's pattern (robot_id and stamp left for the caller);
 /// throws std::invalid_argument with the reason.
 msg::JoystickInput parse_browser_joystick(const Layout& layout, const std::string& body);
+
+/// A primitive (digits in joint order, e.g. "2132") in the operator's words from the robot
+/// description: "boom up, arm in"; "hold still" when every joint is still; "" when the digits do
+/// not fit the layout's joints.
+std::string primitive_words(const Layout& layout, const std::string& digits);
+
+/// The "until" line of a target: "until the <tool> is at the <object> target — 0.12 m to go",
+/// or for a timed instruction "for 0.6 s more".
+std::string until_text(const TargetView& target, const std::string& tool_name);
 
 Frame compute_frame(const Layout& layout, const FrameInput& input, const ViewOptions& options);
 

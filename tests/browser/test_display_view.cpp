@@ -268,6 +268,115 @@ TEST_F(DisplayView, FrameJsonCarriesNullsForUnknowns) {
   EXPECT_EQ(l["sticks"][1]["name"], "right");
 }
 
+/// boom_up_arm_in() heading for subgoal 3 at the truck, 0.123 m to go, 40 % of the way there;
+/// then arm in.
+msg::Instruction towards_truck() {
+  msg::Instruction m = boom_up_arm_in();
+  msg::InstructionTarget t;
+  t.subgoal(3);
+  t.object("truck");
+  t.pose().x(0.1);
+  t.pose().z(0.35);
+  t.pose().pitch(-0.4);
+  t.offset().x(0.1);
+  t.offset().z(0.07);
+  t.distance(0.123);
+  t.pitch_error(-0.2);
+  t.progress(0.4);
+  m.target(t);
+  m.next_primitive("2232");
+  m.plan_event("arrived");
+  return m;
+}
+
+TEST_F(DisplayView, UntilLineProgressAndWhatFollows) {
+  options_.tool_name = "bucket";
+  const msg::Instruction ins = towards_truck();
+  Frame f = frame(&ins, nullptr);
+  ASSERT_TRUE(f.target.has_value());
+  EXPECT_EQ(f.target->subgoal, 3);
+  EXPECT_EQ(f.target->object, "truck");
+  EXPECT_EQ(f.until_text, "until the bucket is at the truck target — 0.12 m to go");
+  EXPECT_EQ(f.next_primitive, "2232");
+  EXPECT_EQ(f.next_text, "then: arm in");
+  EXPECT_EQ(f.plan_event, "arrived");
+  auto j = frame_json(f);
+  EXPECT_EQ(j["until_text"], f.until_text);
+  EXPECT_DOUBLE_EQ(j["progress"].get<double>(), 0.4);
+  EXPECT_EQ(j["target"]["object"], "truck");
+  EXPECT_EQ(j["target"]["subgoal"], 3);
+  EXPECT_DOUBLE_EQ(j["target"]["distance"].get<double>(), 0.123);
+  EXPECT_DOUBLE_EQ(j["target"]["pitch_error"].get<double>(), -0.2);
+  EXPECT_DOUBLE_EQ(j["target"]["pose"]["z"].get<double>(), 0.35);
+  EXPECT_DOUBLE_EQ(j["target"]["offset"]["x"].get<double>(), 0.1);
+  EXPECT_EQ(j["target"]["timed"], false);
+  EXPECT_TRUE(j["target"]["time_remaining"].is_null());
+  EXPECT_EQ(j["next_text"], "then: arm in");
+  EXPECT_EQ(j["plan_event"], "arrived");
+
+  // A timed instruction lasts a time; progress is clamped to [0, 1].
+  msg::Instruction timed = ins;
+  timed.target().timed(true);
+  timed.target().time_remaining(0.64);
+  timed.target().progress(1.3);
+  f = frame(&timed, nullptr);
+  EXPECT_EQ(f.until_text, "for 0.6 s more");
+  j = frame_json(f);
+  EXPECT_DOUBLE_EQ(j["progress"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j["target"]["time_remaining"].get<double>(), 0.64);
+
+  // Unknowns are null, never NaN; no object name: the subgoal's number.
+  msg::Instruction unknown = ins;
+  unknown.target().object("");
+  unknown.target().distance(std::nan(""));
+  unknown.target().progress(std::nan(""));
+  f = frame(&unknown, nullptr);
+  EXPECT_EQ(f.until_text, "until the bucket is at subgoal 3");
+  j = frame_json(f);
+  EXPECT_TRUE(j["progress"].is_null());
+  EXPECT_TRUE(j["target"]["distance"].is_null());
+  EXPECT_NE(j.dump().find("\"progress\":null"), std::string::npos);
+
+  // No target yet: no line, no bar.
+  msg::Instruction none = ins;
+  none.target(msg::InstructionTarget{});
+  none.target().subgoal(-1);
+  f = frame(&none, nullptr);
+  EXPECT_FALSE(f.target.has_value());
+  EXPECT_EQ(f.until_text, "");
+  EXPECT_EQ(f.next_text, "");
+  j = frame_json(f);
+  EXPECT_TRUE(j["target"].is_null());
+  EXPECT_TRUE(j["progress"].is_null());
+  EXPECT_EQ(j["until_text"], "");
+
+  // Stale or not ok: no advice, so no target either.
+  f = frame(&ins, nullptr, 0.5);
+  EXPECT_FALSE(f.target.has_value());
+  EXPECT_EQ(f.until_text, "");
+  msg::Instruction no_task = ins;
+  no_task.status(msg::INSTRUCTION_NO_TASK);
+  EXPECT_FALSE(frame(&no_task, nullptr).target.has_value());
+}
+
+TEST_F(DisplayView, PrimitivesInTheOperatorsWords) {
+  EXPECT_EQ(primitive_words(layout_, "2132"), "boom up, arm in");
+  EXPECT_EQ(primitive_words(layout_, "3223"), "swing right, bucket curl");
+  EXPECT_EQ(primitive_words(layout_, "2222"), "hold still");
+  EXPECT_EQ(primitive_words(layout_, "213"), "");   // not this robot's joint count
+  EXPECT_EQ(primitive_words(layout_, "2192"), "");  // not a primitive
+  EXPECT_EQ(primitive_words(layout_, ""), "");
+  // Another robot: its own words, and the default tool word.
+  const Layout loader = make_layout(io::load_robot(kRobots / "wheel_loader.yaml"), "single");
+  const std::string words = primitive_words(loader, "12");
+  EXPECT_EQ(words, loader.joints[0].positive_action);
+  TargetView t;
+  t.subgoal = 1;
+  t.object = "pile";
+  t.distance = 0.5;
+  EXPECT_EQ(until_text(t, "tool"), "until the tool is at the pile target — 0.50 m to go");
+}
+
 TEST_F(DisplayView, BrowserJoystickIsValidated) {
   const msg::JoystickInput j = parse_browser_joystick(
       layout_, R"({"axes": [{"stick": "right", "axis": "y", "deflection": -1}], "device": "x"})");
@@ -294,8 +403,10 @@ TEST(DisplayConfig, ExampleAndDefaults) {
   EXPECT_EQ(c.stale_periods, 3);
   EXPECT_EQ(c.update_rate_hz, 25.0);
   EXPECT_FALSE(c.accept_browser_joystick);
+  EXPECT_EQ(c.tool_name, "bucket");
   const DisplayConfig d = load_display_config(app::LaunchOptions{});
   EXPECT_EQ(d.http.bind, "127.0.0.1");
+  EXPECT_EQ(d.tool_name, "tool");
   EXPECT_TRUE(d.robot.empty());  // the built-in excavator
 }
 
@@ -317,6 +428,7 @@ TEST(DisplayConfig, BadValuesNameFileLineAndField) {
   EXPECT_NE(error_of("http_port: 70000\n").find("field 'http_port'"), std::string::npos);
   EXPECT_NE(error_of("match_band: 0\n").find("field 'match_band'"), std::string::npos);
   EXPECT_NE(error_of("stale_period: 3\n").find("stale_period"), std::string::npos);  // typo
+  EXPECT_NE(error_of("tool_name: \"\"\n").find("field 'tool_name'"), std::string::npos);
 }
 
 }  // namespace

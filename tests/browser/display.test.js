@@ -219,6 +219,30 @@ async function bar(page, stick, axis) {
   }, [stick, axis]);
 }
 
+/// The plan line: "until …" text, the progress bar (by its accessible role and name) and the
+/// "then: …" hint, measured on the rendered page.
+async function plan(page) {
+  const bar = page.getByRole('progressbar', { name: 'Progress to the target' });
+  const byRole = await bar.count();
+  return page.evaluate((byRole) => {
+    const p = document.getElementById('plan');
+    const b = document.getElementById('progress');
+    const then = document.getElementById('then');
+    const r = p.getBoundingClientRect();
+    const track = b.querySelector('.progress-track');
+    const fill = b.querySelector('.progress-fill').getBoundingClientRect();
+    return {
+      visible: getComputedStyle(p).display !== 'none' && r.width > 0 && r.height > 0,
+      until: document.getElementById('until').textContent,
+      then: getComputedStyle(then).display !== 'none' ? then.textContent : null,
+      bar: byRole === 1 && getComputedStyle(b).display !== 'none' && track.clientWidth > 0,
+      now: b.getAttribute('aria-valuenow'),
+      fill: fill.width / track.clientWidth,
+      label: b.textContent.trim(),
+    };
+  }, byRole);
+}
+
 async function circle(page, stick) {
   return page.evaluate((stick) => {
     const c = document.querySelector(`#circles .circle[data-stick="${stick}"]`);
@@ -291,7 +315,14 @@ const INSTRUCTION = {
     { joint: 'arm', direction: -1, magnitude: 0.4 },
     { joint: 'bucket', direction: 0, magnitude: 0 },
   ],
+  // ... until the bucket reaches subgoal 3 at the truck, 0.12 m away, 40 % of the way there;
+  // then arm in.
+  target: { subgoal: 3, object: 'truck', pose: { x: 0.1, y: 0, z: 0.35, pitch: -0.4 },
+            offset: { x: 0.08, y: 0, z: 0.09, pitch: -0.2 }, distance: 0.12, pitch_error: -0.2,
+            progress: 0.4, timed: false, time_remaining: 0 },
+  next_primitive: '2232', plan_event: 'arrived',
 };
+const withTarget = (target) => ({ ...INSTRUCTION, target: { ...INSTRUCTION.target, ...target } });
 const ax = (stick, axis, deflection) => ({ stick, axis, deflection });
 // Arm right, boom pushed the wrong way.
 const JOY_WRONG_BOOM = [ax('left', 'x', 0), ax('left', 'y', -0.5), ax('right', 'y', 0.3), ax('right', 'x', 0)];
@@ -310,7 +341,7 @@ const staleShown = (page) => page.evaluate(() => !document.getElementById('stale
 const cases = {};
 
 cases.bars = async ({ ctx, feeder }) => {
-  const display = await startDisplay('mode: bars\n');
+  const display = await startDisplay('mode: bars\ntool_name: bucket\n');
   await feeder.send('wait-matched');
   await feeder.instruction(INSTRUCTION);
   await feeder.joystick(JOY_WRONG_BOOM);
@@ -343,7 +374,31 @@ cases.bars = async ({ ctx, feeder }) => {
   check(/✓ MATCHED/.test(arm.readout), 'arm readout says matched: ' + arm.readout);
   const swing = await bar(page, 'left', 'x');
   check(swing.fill === null && swing.state === 'match', 'held swing: no bar, matched');
+  // Where the instruction leads: the "until" line, the progress bar, what follows.
+  let p = await plan(page);
+  log('plan', JSON.stringify(p));
+  check(p.visible && p.until === 'Until the bucket is at the truck target — 0.12 m to go',
+        'until line: ' + p.until);
+  check(p.bar && p.now === '40' && p.label === '40 %', 'progress bar at 40 %: ' + JSON.stringify(p));
+  near(p.fill, 0.4, 0.02, 'progress bar filled 40 %');
+  check(p.then === 'then: arm in', 'what follows in operator words: ' + p.then);
   await screenshot(ctx, page, 'bars', { red: 1000, green: 1000 });
+  // Closer to the target: the line and the bar follow.
+  await feeder.instruction(withTarget({ distance: 0.05, progress: 0.75 }));
+  await until(async () => (await plan(page)).now === '75', 2000, 'progress bar moves to 75 %');
+  p = await plan(page);
+  check(/— 0\.05 m to go$/.test(p.until), 'distance updated: ' + p.until);
+  near(p.fill, 0.75, 0.02, 'progress bar filled 75 %');
+  // A timed instruction (a hold, a move within the subgoal) says how long.
+  await feeder.instruction(withTarget({ timed: true, time_remaining: 0.6, progress: 0.5 }));
+  await until(async () => (await plan(page)).until === 'For 0.6 s more', 2000, 'timed line');
+  check((await plan(page)).now === '50', 'timed progress');
+  // No target yet: no line, no bar.
+  await feeder.instruction({ ...INSTRUCTION, target: { subgoal: -1 }, next_primitive: '' });
+  await until(async () => !(await plan(page)).visible, 2000, 'plan line hidden without a target');
+  check(!(await plan(page)).bar, 'no progress bar without a target');
+  await feeder.instruction(INSTRUCTION);
+  await until(async () => (await plan(page)).visible, 2000, 'plan line back');
   // The operator corrects the boom: red -> green.
   await feeder.joystick(JOY_ALL_RIGHT);
   const t0 = Date.now();
@@ -361,7 +416,7 @@ cases.bars = async ({ ctx, feeder }) => {
 };
 
 cases.circles = async ({ ctx, feeder }) => {
-  const display = await startDisplay('mode: bars\n');  // the URL overrides the configuration
+  const display = await startDisplay('mode: bars\ntool_name: bucket\n');  // the URL overrides the mode
   await feeder.send('wait-matched');
   await feeder.instruction(INSTRUCTION);
   // Left: arm in at 20 % only (direction right: a circle has no magnitude); right: boom wrong.
@@ -381,6 +436,10 @@ cases.circles = async ({ ctx, feeder }) => {
     return /\d+ %|boom|arm|swing|bucket|▲|▼|◀|▶/.test(v.textContent);
   });
   check(!leaks, 'circles show no direction or magnitude');
+  // The compact plan line: the until line and the progress bar, no "then" (it names directions).
+  const p = await plan(page);
+  check(p.visible && /^Until the bucket is at the truck target/.test(p.until) && p.bar &&
+        p.then === null, 'circles plan line: ' + JSON.stringify(p));
   await screenshot(ctx, page, 'circles', { red: 5000, green: 5000 });
   await feeder.joystick([ax('left', 'y', -0.2), ax('right', 'y', -0.6)]);
   await until(async () => (await circle(page, 'right')).colour === GREEN, 2000, 'right turns green');
@@ -399,6 +458,7 @@ cases.none = async ({ ctx, feeder }) => {
   check(await page.evaluate(() => document.body.dataset.mode) === 'none', 'none mode from config');
   await until(async () => await page.textContent('#policy') === 'v7', 3000, 'header shows policy');
   check(await page.isHidden('#bars') && await page.isHidden('#circles'), 'no bars, no circles');
+  check(!(await plan(page)).visible, 'no plan line in none mode');
   check(await page.textContent('#conn') === '● LIVE', 'connection state shown');
   await until(async () => !(await staleShown(page)), 2000, 'no stale banner while fed');
   await screenshot(ctx, page, 'none', { foreground: 0.02 });

@@ -4,7 +4,10 @@
 //
 //   instruction {json}   instruction published from now on: {"status": "ok", "policy_version": 7,
 //                        "subgoal": 2, "instructed": "2312",
-//                        "joints": [{"joint": "boom", "direction": 1, "magnitude": 0.36}, ...]}
+//                        "joints": [{"joint": "boom", "direction": 1, "magnitude": 0.36}, ...],
+//                        "target": {"subgoal": 3, "object": "truck", "distance": 0.12,
+//                                   "progress": 0.4, "timed": false, "time_remaining": 0},
+//                        "next_primitive": "2232", "plan_event": "arrived"}
 //   joystick {json}      {"pattern": "iso", "axes": [{"stick": "right", "axis": "y",
 //                        "deflection": -0.5}, ...]}
 //   pause [instruction|joystick]   stop publishing that topic (both without an argument)
@@ -68,6 +71,30 @@ msg::Instruction parse_instruction(const std::string& robot_id, const nlohmann::
     joints.push_back(std::move(jc));
   }
   m.joints(std::move(joints));
+  msg::InstructionTarget t;
+  t.subgoal(-1);
+  if (j.contains("target")) {
+    const auto& tj = j.at("target");
+    t.subgoal(tj.value("subgoal", -1));
+    t.object(tj.value("object", std::string()));
+    auto pose = [&](const char* key, msg::ObjectFramePose& p) {
+      const auto v = tj.value(key, nlohmann::json::object());
+      p.x(v.value("x", 0.0));
+      p.y(v.value("y", 0.0));
+      p.z(v.value("z", 0.0));
+      p.pitch(v.value("pitch", 0.0));
+    };
+    pose("pose", t.pose());
+    pose("offset", t.offset());
+    t.distance(tj.value("distance", 0.0));
+    t.pitch_error(tj.value("pitch_error", 0.0));
+    t.progress(tj.value("progress", 0.0));
+    t.timed(tj.value("timed", false));
+    t.time_remaining(tj.value("time_remaining", 0.0));
+  }
+  m.target(std::move(t));
+  m.next_primitive(j.value("next_primitive", std::string()));
+  m.plan_event(j.value("plan_event", std::string("start")));
   return m;
 }
 

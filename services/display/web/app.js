@@ -193,6 +193,25 @@
     match: ['✓', 'GOOD'], mismatch: ['✗', 'CHANGE'], unknown: ['?', 'NO JOYSTICK'], none: ['–', ''],
   };
 
+  // "Until the bucket is at the truck target — 0.12 m to go", a progress bar, "then: …".
+  function drawPlan(f) {
+    const shown = f !== null && f.target !== null && f.target !== undefined && !!f.until_text;
+    $('plan').hidden = !shown;
+    text($('until'), shown ? cap(f.until_text) : '');
+    text($('then'), shown ? f.next_text || '' : '');
+    const bar = $('progress');
+    const p = shown && typeof f.progress === 'number' ? Math.min(1, Math.max(0, f.progress)) : null;
+    bar.hidden = p === null;
+    const pct = p === null ? 0 : Math.round(p * 100);
+    if (bar.getAttribute('aria-valuenow') !== String(pct)) {
+      bar.setAttribute('aria-valuenow', String(pct));
+      bar.setAttribute('aria-valuetext', pct + ' % of the way');
+    }
+    bar.dataset.progress = p === null ? '' : p.toFixed(3);
+    bar.querySelector('.progress-fill').style.width = (p === null ? 0 : p * 100) + '%';
+    text(bar.querySelector('.progress-text'), pct + ' %');
+  }
+
   function fmtAge(a) { return a === null || a === undefined ? 'never' : a.toFixed(2) + ' s'; }
 
   function render() {
@@ -230,6 +249,7 @@
       const view = live && f.axes[i] ? f.axes[i] : { desired: null, actual: null, matched: false };
       drawAxis(e, view, advice, dead);
     });
+    drawPlan(advice ? f : null);
     els.sticks.forEach((e, i) => {
       const s = advice && f.sticks[i] ? f.sticks[i].state : 'none';
       e.circle.dataset.state = s;

@@ -576,6 +576,7 @@ TEST_F(BenchTest, PolicyServerReportsNoTaskAndStaleState) {
     st.stamp(0.04 * static_cast<double>(seq));
     st.sequence_number(seq++);
     st.velocity(kind == 2 ? std::vector<double>{0.0, 0.0} : std::vector<double>{0.0, 0.0, 0.0, 0.0});
+    st.position({0.0, 0.3, -1.2, 0.0});  // valid, so each sample is rejected for its own fault
     if (kind == 0) st.velocity()[1] = std::nan("");
     st.pose().x(kind == 1 ? std::nan("") : 0.4);
     st.pose().z(0.1);

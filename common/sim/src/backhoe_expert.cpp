@@ -654,12 +654,7 @@ SimulatedDemo make_demo(const RobotModel& robot, const SimOptions& options, std:
                    samples - 1);
     }
     out.phase.assign(samples, out.phase_starts.front().phase);
-    for (std::size_t k = 0; k < out.phase_starts.size(); ++k) {
-      const std::size_t end =
-          k + 1 < out.phase_starts.size() ? out.phase_starts[k + 1].sample : samples;
-      std::fill(out.phase.begin() + static_cast<std::ptrdiff_t>(out.phase_starts[k].sample),
-                out.phase.begin() + static_cast<std::ptrdiff_t>(end), out.phase_starts[k].phase);
-    }
+    label_phases(out);
     return out;
   }
   throw std::runtime_error("simulate_backhoe: demo " + std::to_string(index) +

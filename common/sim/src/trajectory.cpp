@@ -8,6 +8,16 @@
 
 namespace coteach::sim {
 
+void label_phases(SimulatedDemo& demo) {
+  const std::size_t samples = demo.phase.size();
+  for (std::size_t k = 0; k < demo.phase_starts.size(); ++k) {
+    const std::size_t end =
+        k + 1 < demo.phase_starts.size() ? demo.phase_starts[k + 1].sample : samples;
+    std::fill(demo.phase.begin() + static_cast<std::ptrdiff_t>(demo.phase_starts[k].sample),
+              demo.phase.begin() + static_cast<std::ptrdiff_t>(end), demo.phase_starts[k].phase);
+  }
+}
+
 PrimitiveCode true_primitive(const RobotModel& robot, const double* velocity) {
   if (robot.dof() > kMaxJoints) throw std::invalid_argument("robot has more than 32 joints");
   Motion motions[kMaxJoints];
@@ -244,12 +254,7 @@ SimulatedDemo render_demo(const RobotModel& robot, const Plan& plan,
     ps.end_waypoint = to_object_frame(robot.forward_kinematics(q_end[k]), object);
     out.phase_starts.push_back(ps);
   }
-  for (std::size_t k = 0; k < out.phase_starts.size(); ++k) {
-    const std::size_t end =
-        k + 1 < out.phase_starts.size() ? out.phase_starts[k + 1].sample : samples;
-    std::fill(out.phase.begin() + static_cast<std::ptrdiff_t>(out.phase_starts[k].sample),
-              out.phase.begin() + static_cast<std::ptrdiff_t>(end), out.phase_starts[k].phase);
-  }
+  label_phases(out);
   return out;
 }
 

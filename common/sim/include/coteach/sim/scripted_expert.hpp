@@ -76,6 +76,10 @@ struct SimulatedDemo {
   double speed_factor = 1.0;             ///< this demo's human timing factor
 };
 
+/// Fills demo.phase (one label per sample) from demo.phase_starts: each phase from its first
+/// sample up to the next phase's. phase_starts must be in sample order and demo.phase sized.
+void label_phases(SimulatedDemo& demo);
+
 struct SimulatedDataset {
   RobotModel robot;                        ///< the robot that was simulated
   std::vector<std::string> phase_names;    ///< in cycle order

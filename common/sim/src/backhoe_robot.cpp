@@ -3,23 +3,13 @@
 #include <utility>
 
 #include "coteach/sim/backhoe.hpp"
+#include "joint_spec.hpp"
 
 namespace coteach::sim {
 namespace {
 
-JointSpec joint(const char* name, Eigen::Vector3d axis, Eigen::Vector3d origin, double lo,
-                double hi, double vmax, const char* positive, const char* negative) {
-  JointSpec j;
-  j.name = name;
-  j.axis = std::move(axis);
-  j.origin = std::move(origin);
-  j.min_position = lo;
-  j.max_position = hi;
-  j.max_velocity = vmax;
-  j.positive_action = positive;
-  j.negative_action = negative;
-  return j;
-}
+using detail::make_joint;
+
 
 }  // namespace
 
@@ -28,15 +18,15 @@ RobotModel backhoe() {
   r.name = "backhoe-compact";
   r.sample_rate = 30.0;
   const Eigen::Vector3d lift_axis(0.0, -1.0, 0.0);  // + raises the link ahead of the joint
-  r.joints.push_back(joint("swing", Eigen::Vector3d::UnitZ(), {-0.03, 0.0, 0.12}, -2.8, 2.8, 0.9,
-                           "swing left", "swing right"));
+  r.joints.push_back(make_joint("swing", Eigen::Vector3d::UnitZ(), {-0.03, 0.0, 0.12}, -2.8, 2.8,
+                                0.9, "swing left", "swing right"));
   r.joints.push_back(
-      joint("boom", lift_axis, {0.06, 0.012, 0.05}, -0.9, 1.2, 0.55, "boom up", "boom down"));
+      make_joint("boom", lift_axis, {0.06, 0.012, 0.05}, -0.9, 1.2, 0.55, "boom up", "boom down"));
   r.joints.push_back(
-      joint("arm", lift_axis, {0.30, 0.0, 0.05}, -2.6, -0.45, 0.75, "arm out", "arm in"));
+      make_joint("arm", lift_axis, {0.30, 0.0, 0.05}, -2.6, -0.45, 0.75, "arm out", "arm in"));
   // About +y: a positive angle turns the tip down and back toward the machine, i.e. curls.
-  r.joints.push_back(joint("bucket", Eigen::Vector3d::UnitY(), {0.17, 0.0, 0.0}, -1.0, 2.5, 1.3,
-                           "bucket curl", "bucket dump"));
+  r.joints.push_back(make_joint("bucket", Eigen::Vector3d::UnitY(), {0.17, 0.0, 0.0}, -1.0, 2.5,
+                                1.3, "bucket curl", "bucket dump"));
   r.tool = Eigen::Vector3d(0.08, 0.0, 0.0);
 
   // Stick x: + = right, y: + = push forward; the same layout an operator of the reference robot

@@ -5,24 +5,15 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "joint_spec.hpp"
+
 namespace coteach::sim {
 namespace {
 
+using detail::make_joint;
+
 constexpr double kAxisTolerance = 1e-9;
 
-JointSpec make_joint(const char* name, Eigen::Vector3d axis, Eigen::Vector3d origin, double lo,
-                     double hi, double vmax, const char* positive, const char* negative) {
-  JointSpec j;
-  j.name = name;
-  j.axis = axis;
-  j.origin = origin;
-  j.min_position = lo;
-  j.max_position = hi;
-  j.max_velocity = vmax;
-  j.positive_action = positive;
-  j.negative_action = negative;
-  return j;
-}
 
 // Shifts an angle by a multiple of 2 pi into [lo, hi], preferring the unshifted value; the
 // analytic solution comes out in (-pi, pi] but limits such as [-2.7, -0.3] may lie across it.

@@ -82,5 +82,63 @@ TEST(Dpmirl, SubgoalLikelihoodIsAGaussianDensity) {
   EXPECT_NEAR(ll, -0.5 * (4 * std::log(0.01) + 4 * std::log(2 * std::numbers::pi)), 1e-9);
 }
 
+// Pitch is an angle in (-pi, pi] (forward kinematics' atan2): bucket angles of +3.1 and -3.1 rad
+// are 0.083 rad apart, not 6.2 rad.
+TEST(DpMeans, PeriodicAxisWrapsDistancesAndMeans) {
+  Eigen::MatrixXd pts(2, 1);
+  pts << 3.1, -3.1;
+  const Eigen::VectorXd period = Eigen::VectorXd::Constant(1, 2 * std::numbers::pi);
+  const DpMeansResult r = dp_means(pts, 0.01, 100, period);
+  ASSERT_EQ(r.centers.rows(), 1);  // 0.083^2 = 0.0069 < 0.01 from each other
+  EXPECT_NEAR(std::abs(r.centers(0, 0)), std::numbers::pi, 1e-12);
+  // Without the period they are 6.2 rad apart: two clusters.
+  EXPECT_EQ(dp_means(pts, 0.01).centers.rows(), 2);
+  // Away from the wrap the periodic mean is the plain mean, to the last bit.
+  const std::vector<double> plain{-1.0, -1.25, -0.5};
+  EXPECT_EQ(periodic_mean(plain, 2 * std::numbers::pi), (-1.0 - 1.25 - 0.5) / 3.0);
+  const std::vector<double> across{3.0, -3.0, 2.9};  // -3.0 = 3.2832 - 2 pi
+  EXPECT_NEAR(periodic_mean(across, 2 * std::numbers::pi),
+              (3.0 + (2 * std::numbers::pi - 3.0) + 2.9) / 3.0, 1e-12);
+  EXPECT_EQ(wrap_periodic(-std::numbers::pi, 2 * std::numbers::pi), std::numbers::pi);
+  EXPECT_NEAR(wrap_periodic(-6.2, 2 * std::numbers::pi), 2 * std::numbers::pi - 6.2, 1e-12);
+  EXPECT_THROW(dp_means(pts, 0.01, 100, Eigen::VectorXd::Zero(2)), std::invalid_argument);
+}
+
+// Segment starts at one position with the bucket at +3.1 and -3.1 rad form one subgoal whose
+// mean pitch is pi (an arithmetic mean would give 0, a bucket angle no member had) and whose
+// pitch variance is their wrapped spread, (pi - 3.1)^2, plus the floor.
+TEST(Dpmirl, PitchEitherSideOfPiIsOneSubgoal) {
+  const std::vector<TaskObject> objects{{"pile", {0.5, 0, 0}}};
+  const std::vector<DpmirlInput> in{{Pose(0.55, 0.0, 0.02, 3.1), objects},
+                                    {Pose(0.55, 0.0, 0.02, -3.1), objects}};
+  for (const double lambda : {0.01, 1.0}) {
+    DpmirlParams params;  // pitch weight 0.1 m/rad: 0.0083 m apart, squared 6.9e-5
+    params.lambda = lambda;
+    const DpmirlResult r = dpmirl(in, 1, params);
+    ASSERT_EQ(r.subgoals.size(), 1u) << "lambda " << lambda;
+    const Subgoal& g = r.subgoals[0];
+    EXPECT_EQ(g.members, 2u);
+    EXPECT_NEAR(std::abs(g.mean[3]), std::numbers::pi, 1e-12) << "lambda " << lambda;
+    EXPECT_NEAR(g.mean[0], 0.05, 1e-12);
+    const double spread = std::numbers::pi - 3.1;  // 0.0416 rad
+    EXPECT_NEAR(g.covariance(3, 3), spread * spread + params.covariance_floor[3], 1e-12);
+    EXPECT_NEAR(g.covariance(0, 3), 0.0, 1e-12);
+  }
+}
+
+// The likelihood takes the pitch difference wrapped: a pose at -3.1 rad under a subgoal at
+// +3.1 rad is 2 pi - 6.2 = 0.0832 rad off, not 6.2 rad.
+TEST(Dpmirl, SubgoalLikelihoodWrapsPitch) {
+  Subgoal g;
+  g.object = 0;
+  g.mean = ObjectState(0.1, 0, 0, 3.1);
+  g.covariance = Eigen::Matrix4d::Identity() * 0.01;
+  const std::vector<TaskObject> objects{{"o", {1.0, 0, 0}}};
+  const double d = 2 * std::numbers::pi - 6.2;
+  const double ll = subgoal_log_likelihood(g, Pose(1.1, 0, 0, -3.1), objects);
+  EXPECT_NEAR(ll, -0.5 * (d * d / 0.01 + 4 * std::log(0.01) + 4 * std::log(2 * std::numbers::pi)),
+              1e-9);
+}
+
 }  // namespace
 }  // namespace coteach

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <deque>
+#include <numbers>
+#include <random>
 
 #include "core_fixtures.hpp"
 #include "coteach/core/inference.hpp"
@@ -304,6 +307,240 @@ TEST(Instructor, ForecastPredictsTheExpertsNextPrimitive) {
       ++k;
     }
   }
+}
+
+// The sweep with joint 1 (the pitch joint of the planar robot: pitch = q1, wrapped) offset so
+// that raising it carries the tool's pitch across +-pi: the subgoal at the top of the raise has
+// pitch -pi + 0.14 while the raise starts at pi - 0.1.
+Demonstration wrapped_sweep(const RobotModel& robot, int cycles, double offset) {
+  Demonstration d = test::sweep_demo(robot, cycles);
+  d.position.col(1).array() += offset;
+  d.pose = poses_from_positions(robot, d.position);
+  d.objects = {{"a", d.pose.row(0).head<3>().transpose()}, {"b", d.pose.row(40).head<3>().transpose()}};
+  return d;
+}
+
+// Pitch differences are wrapped: across +-pi the instruction's pitch error is the short way
+// round (|error| < 0.5 rad here), and a follower of the screen still completes the task.
+TEST(Instructor, PitchErrorIsWrappedAcrossPi) {
+  RobotModel robot = test::planar_robot(2);
+  robot.joints[1].min_position = -1.0;
+  robot.joints[1].max_position = 4.5;  // [rad] room for the raise past pi
+  const double offset = std::numbers::pi - 0.1;
+  std::vector<Demonstration> demos{wrapped_sweep(robot, 4, offset), wrapped_sweep(robot, 4, offset)};
+  PolicyParams params;
+  params.dpmirl.lambda = 0.002;
+  const InstructionPolicy p = train_policy(robot, demos, params);
+  const FollowerRun run =
+      follow(p, robot, demos[0].objects, Eigen::Vector2d(0.0, offset), 750, 1);
+  EXPECT_GE(sweeps(run), 4);
+  int across = 0;
+  for (std::size_t i = 0; i < run.log.size(); ++i) {
+    const Instruction& ins = run.log[i];
+    if (ins.target.subgoal < 0) continue;
+    const double live = robot.forward_kinematics(run.q[i])[3];
+    const double raw = ins.target.pose[3] - live;
+    if (std::abs(raw) <= std::numbers::pi) continue;
+    ++across;
+    EXPECT_NEAR(ins.target.pitch_error, std::remainder(raw, 2 * std::numbers::pi), 1e-9) << i;
+    EXPECT_LT(std::abs(ins.target.pitch_error), 0.5) << "sample " << i;
+  }
+  EXPECT_GT(across, 10) << "the run never had its target across +-pi";
+}
+
+// The confidence belongs to the instruction shown, recomputed at every decision (it is the
+// chosen candidate's share of the feasible candidates' weight). The sweep (two subgoals, a and
+// b; the raise and lower of joint 1 are timed moves inside them), by hand, with Lidstone 0.1 over
+// the 4 primitives:
+// - at a from rest only Pi decides, and only the swing leaves a: 1;
+// - at b after the swing, pi(X_b)[12] = (21: 8, 23: 0, 32: 0) + 0.1 each: 8.1 / 8.3;
+// - after the raise, pi(X_b)[21] = (23: 8) + 0.1, the raise itself excluded (just replaced),
+//   32 0.1: 8.1 / 8.2;
+// - back at a after the lower, pi(X_a)[23] = (12: 6) + 0.1, 21 0.1: 6.1 / 6.2.
+TEST(Instructor, ConfidenceIsTheShareOfTheInstructionShown) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 200, 1);
+  std::vector<std::pair<PrimitiveCode, double>> decisions;
+  for (std::size_t i = 0; i < run.log.size(); ++i) {
+    if (i == 0 || run.log[i].changed) {
+      decisions.emplace_back(run.log[i].instructed, run.log[i].confidence);
+    } else {
+      EXPECT_EQ(run.log[i].confidence, run.log[i - 1].confidence) << "sample " << i;
+    }
+  }
+  const std::vector<std::pair<const char*, double>> expected = {
+      {"12", 1.0}, {"21", 8.1 / 8.3}, {"23", 8.1 / 8.2}, {"32", 8.1 / 8.2},
+      {"21", 8.1 / 8.3}, {"23", 8.1 / 8.2}, {"12", 6.1 / 6.2}};
+  ASSERT_GE(decisions.size(), expected.size());
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    EXPECT_EQ(decisions[k].first, code(expected[k].first)) << "decision " << k;
+    EXPECT_NEAR(decisions[k].second, expected[k].second, 1e-9) << "decision " << k;
+  }
+}
+
+// An operator who switches to the instruction on screen is never flagged, even on a sample on
+// which the plan moves on: the erroneous-action rule judges the operator's new primitive
+// against the instruction in force before that sample's re-planning. The operator here is
+// erratic: each stretch of 3..10 samples it either does what the screen showed or one of the
+// experts' primitives at random (0.4 rad/s per moving joint).
+TEST(Instructor, FollowingTheInstructionIsNeverErroneous) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  Instructor ins(p, robot, "iso");
+  ins.reset(objects);
+  std::mt19937_64 rng(17);
+  const double dt = 1.0 / robot.sample_rate;
+  Eigen::Vector2d q(0.0, 0.0), v(0.0, 0.0);
+  PrimitiveCode doing = stationary_primitive(2);
+  int left = 0;
+  std::vector<Instruction> log;
+  for (int i = 0; i < 6000; ++i) {
+    log.push_back(ins.step(i * dt, q.data(), v.data()));
+    if (left-- <= 0) {
+      left = 3 + static_cast<int>(rng() % 8);
+      doing = rng() % 2 ? log.back().instructed
+                        : p.primitives[rng() % p.primitive_count()].code;
+    }
+    for (Eigen::Index j = 0; j < 2; ++j) {
+      const Motion m = primitive_motion(doing, static_cast<std::size_t>(j));
+      v[j] = m == Motion::kPositive ? 0.4 : m == Motion::kNegative ? -0.4 : 0.0;
+      const JointSpec& s = robot.joints[static_cast<std::size_t>(j)];
+      const double next = std::clamp(q[j] + v[j] * dt, s.min_position, s.max_position);
+      v[j] = (next - q[j]) / dt;
+      q[j] = next;
+    }
+  }
+  int flagged = 0, moved_on = 0;
+  for (std::size_t i = 1; i < log.size(); ++i) {
+    flagged += log[i].erroneous;
+    if (log[i].current == log[i - 1].current || log[i].current != log[i - 1].instructed) continue;
+    EXPECT_FALSE(log[i].erroneous) << "sample " << i << ": switched to the instruction shown";
+    moved_on += log[i].instructed != log[i - 1].instructed;
+  }
+  EXPECT_GT(flagged, 0) << "the erratic operator was never flagged: the check is vacuous";
+  EXPECT_GT(moved_on, 0) << "the plan never moved on as the operator switched to it";
+}
+
+}  // namespace
+}  // namespace coteach
+
+namespace coteach {
+namespace {
+
+// The trained edge "12" (swing towards b) and the subgoal it starts from (at a).
+const SubgoalEdge& swing_to_b(const InstructionPolicy& p) {
+  const auto e = std::find_if(p.edges.begin(), p.edges.end(), [&](const SubgoalEdge& x) {
+    return x.primitive == code("12") && x.to != x.from;
+  });
+  EXPECT_NE(e, p.edges.end());
+  return *e;
+}
+
+// Largest swing angle [rad] of the run.
+double furthest_swing(const FollowerRun& run) {
+  double m = -1e9;
+  for (const Eigen::VectorXd& q : run.q) m = std::max(m, q[0]);
+  return m;
+}
+
+// A timed move made inside a subgoal (here: the experts' many short swing segments at a, made
+// into one 3 s "12" inside a) applies only while the machine stays there. Followed blindly for
+// 3 s at 0.5 rad/s, it would carry the swing to 1.5 rad, 0.7 rad past b (0.8 rad). Once the
+// pose leaves a's stay radius the plan moves on ("left") and the swing ends at b.
+TEST(Instructor, ATimedMoveThatLeavesItsSubgoalIsReplanned) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const SubgoalEdge to_b = swing_to_b(p);
+  SubgoalEdge inside = to_b;
+  inside.to = inside.from;
+  inside.count = 100;  // the experts' "12" at a stays inside a a hundred times more often
+  inside.duration_mean = inside.duration_max = 3.0;
+  inside.arrival_offset.setZero();
+  p.edges.push_back(inside);
+  std::sort(p.edges.begin(), p.edges.end(), [&](const SubgoalEdge& x, const SubgoalEdge& y) {
+    return std::tuple(x.from, primitive_to_string(x.primitive, 2), x.to) <
+           std::tuple(y.from, primitive_to_string(y.primitive, 2), y.to);
+  });
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 750, 1);
+  const bool left = std::any_of(run.log.begin(), run.log.end(), [](const Instruction& i) {
+    return i.event == PlanEvent::kLeft;
+  });
+  EXPECT_TRUE(left);
+  EXPECT_LT(furthest_swing(run), 0.9) << "the timed swing was carried past b";
+  EXPECT_GE(sweeps(run), 3);
+
+  // The same policy with the stay radius out of reach: the timed swing runs its 3 s.
+  InstructionPolicy unbounded = p;
+  unbounded.params.guidance.stay_mahalanobis2 = 1e12;
+  EXPECT_GT(furthest_swing(follow(unbounded, robot, objects, Eigen::Vector2d(0.0, 0.0), 750, 1)),
+            1.2);
+}
+
+// "Until" is where the experts making this move arrived (the edge's arrival offset from the
+// target subgoal's mean), not the subgoal's mean. b lies at swing 0.8 rad, radius 0.3 m. A
+// swing angle of 0.6 rad is, in b's radial frame (x from the base towards b, y = z cross x),
+// x = 0.3 cos(0.2) - 0.3 = -0.00599 m and y = -0.3 sin(0.2) = -0.05960 m, same height and pitch.
+// With that offset on the edge, the swing towards b ends near 0.6 rad instead of 0.8 rad.
+TEST(Instructor, TheInstructionLeadsToWhereTheExpertsArrived) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  // The first swing only (60 samples = 2.4 s at 0.5 rad/s). It ends about 0.1 rad before its
+  // point: the arrival is announced one reaction time early (prior 0.2 s) so that the
+  // operator's stop lands there.
+  const FollowerRun plain = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 60, 1);
+  EXPECT_NEAR(furthest_swing(plain), 0.8 - 0.1, 0.03);
+
+  const SubgoalEdge e = swing_to_b(p);
+  for (SubgoalEdge& x : p.edges) {
+    if (x.from == e.from && x.primitive == e.primitive && x.to == e.to) {
+      x.arrival_offset << -0.00599, -0.05960, 0.0, 0.0;
+    }
+  }
+  // The offset is relative to the subgoal's mean (which sits within millimetres of b).
+  const double mean_y = p.subgoals[e.to].mean[1];
+  const FollowerRun shifted = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 60, 1);
+  EXPECT_NEAR(furthest_swing(shifted) - furthest_swing(plain), -0.2, 0.03);
+  const Instruction& first = shifted.log.front();
+  ASSERT_EQ(first.instructed, code("12"));
+  EXPECT_NEAR(first.target.pose[1], mean_y - 0.05960, 1e-9) << "target pose = mean + offset";
+}
+
+TEST(ObjectsInPolicyOrder, MatchesByNameInThePolicysOrder) {
+  InstructionPolicy policy;
+  policy.object_names = {"truck", "pile"};
+  const std::vector<TaskObject> objects{{"pile", Eigen::Vector3d(1.0, 0.0, 0.0)},
+                                        {"rock", Eigen::Vector3d(9.0, 0.0, 0.0)},
+                                        {"truck", Eigen::Vector3d(2.0, 0.0, 0.0)},
+                                        {"pile", Eigen::Vector3d(3.0, 0.0, 0.0)}};
+  std::string missing = "unchanged";
+  const auto ordered = objects_in_policy_order(policy, objects, &missing);
+  ASSERT_TRUE(ordered.has_value());
+  ASSERT_EQ(ordered->size(), 2u);  // "rock" is not the policy's; the first "pile" is taken
+  EXPECT_EQ((*ordered)[0].name, "truck");
+  EXPECT_EQ((*ordered)[0].position.x(), 2.0);
+  EXPECT_EQ((*ordered)[1].name, "pile");
+  EXPECT_EQ((*ordered)[1].position.x(), 1.0);
+  EXPECT_EQ(missing, "unchanged");
+}
+
+TEST(ObjectsInPolicyOrder, NamesTheFirstMissingObject) {
+  InstructionPolicy policy;
+  policy.object_names = {"pile", "truck", "hopper"};
+  const std::vector<TaskObject> objects{{"pile", Eigen::Vector3d::Zero()}};
+  std::string missing;
+  EXPECT_FALSE(objects_in_policy_order(policy, objects, &missing).has_value());
+  EXPECT_EQ(missing, "truck");
+  EXPECT_FALSE(objects_in_policy_order(policy, {}).has_value());  // no out-parameter needed
+  policy.object_names.clear();
+  const auto none = objects_in_policy_order(policy, objects);
+  ASSERT_TRUE(none.has_value());
+  EXPECT_TRUE(none->empty());
 }
 
 }  // namespace

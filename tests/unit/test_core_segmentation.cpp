@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "core_fixtures.hpp"
 #include "coteach/core/segmentation.hpp"
@@ -74,10 +75,10 @@ TEST(Segmentation, ClassifiesAndSegmentsHandMadeMotion) {
   EXPECT_FALSE(m.joints[0].synthetic[0]);
   EXPECT_FALSE(m.joints[0].synthetic[2]);
   EXPECT_TRUE(m.joints[1].synthetic[2]) << "joint 1 never moves negatively";
-  EXPECT_EQ(m.classify(0, 0.5), Motion::kPositive);
-  EXPECT_EQ(m.classify(0, -0.5), Motion::kNegative);
-  EXPECT_EQ(m.classify(0, 0.0), Motion::kStationary);
-  EXPECT_EQ(m.classify(1, -0.5), Motion::kNegative) << "unseen direction still recognised";
+  EXPECT_EQ(MotionClassifier(m).classify(0, 0.5), Motion::kPositive);
+  EXPECT_EQ(MotionClassifier(m).classify(0, -0.5), Motion::kNegative);
+  EXPECT_EQ(MotionClassifier(m).classify(0, 0.0), Motion::kStationary);
+  EXPECT_EQ(MotionClassifier(m).classify(1, -0.5), Motion::kNegative) << "unseen direction still recognised";
 
   const std::vector<Segment> segs = segment_demo(m, demos[0], 0);
   std::vector<std::string> prims;
@@ -104,7 +105,7 @@ TEST(Segmentation, JointThatNeverMovesStaysStationary) {
   const SegmentationModel m = fit_segmentation(robot, demos, SegmentationParams{});
   EXPECT_TRUE(m.joints[1].synthetic[0]);
   EXPECT_TRUE(m.joints[1].synthetic[2]);
-  for (int i = 0; i < 200; ++i) EXPECT_EQ(m.classify(1, v(i, 1)), Motion::kStationary) << i;
+  for (int i = 0; i < 200; ++i) EXPECT_EQ(MotionClassifier(m).classify(1, v(i, 1)), Motion::kStationary) << i;
   const auto segs = segment_demo(m, demos[0], 0);
   EXPECT_EQ(segs.size(), 4u);
 }
@@ -178,6 +179,48 @@ TEST(Segmentation, DurationThresholdCountsSamplesNotRounding) {
   EXPECT_EQ(min_duration_samples(0.081, 0.04), 3);
   EXPECT_EQ(min_duration_samples(0.0, 0.04), 1);
   EXPECT_EQ(min_duration_samples(0.08, 1.0 / 30.0), 3);
+}
+
+// The iteration cap never yields an unfinished partition: either the result is a Lloyd fixed
+// point of the full data with every cluster populated, or the fit fails naming the cap. (With
+// the warm start on subsamples consuming the shared cap, a 100k-value fit capped at 2 passes
+// used to return three empty clusters.)
+TEST(KMeans1d, IterationCapGivesAFixedPointOrAnError) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.03);
+  std::vector<double> v;
+  for (int i = 0; i < 100000; ++i) {
+    const int c = i % 5;
+    v.push_back((c == 0 ? -0.6 : c == 4 ? 0.5 : c == 3 ? 0.15 : 0.0) + noise(rng));
+  }
+  EXPECT_THROW(kmeans3_1d(v, 1), std::runtime_error) << "one pass cannot confirm a fixed point";
+  EXPECT_THROW(kmeans3_1d(v, 0), std::invalid_argument);
+  int converged = 0;
+  for (const int cap : {2, 3, 4, 6, 10, 200}) {
+    KMeans1dResult r;
+    try {
+      r = kmeans3_1d(v, cap);
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("max_iterations"), std::string::npos) << e.what();
+      continue;
+    }
+    ++converged;
+    const double b01 = 0.5 * (r.clusters[0].mean + r.clusters[1].mean);
+    const double b12 = 0.5 * (r.clusters[1].mean + r.clusters[2].mean);
+    std::array<double, 3> sum{};
+    std::array<std::size_t, 3> cnt{};
+    for (const double x : v) {
+      const int k = (x >= b01) + (x >= b12);
+      sum[k] += x;
+      ++cnt[k];
+    }
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_GT(r.counts[k], 0u) << "cap " << cap << ", cluster " << k;
+      EXPECT_EQ(r.counts[k], cnt[k]) << "cap " << cap;
+      EXPECT_NEAR(r.clusters[k].mean, sum[k] / static_cast<double>(cnt[k]), 1e-12) << "cap " << cap;
+    }
+  }
+  EXPECT_GE(converged, 1);
 }
 
 }  // namespace

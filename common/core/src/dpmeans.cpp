@@ -1,12 +1,49 @@
 #include "coteach/core/dpmeans.hpp"
 
+#include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 namespace coteach {
 
+double wrap_periodic(double a, double period) {
+  if (!(period > 0.0)) return a;
+  a = std::remainder(a, period);  // [-period/2, period/2]
+  return a == -0.5 * period ? 0.5 * period : a;
+}
+
+double periodic_mean(std::span<const double> values, double period) {
+  if (values.empty()) return 0.0;
+  double sum = 0.0;
+  if (!(period > 0.0)) {
+    for (const double v : values) sum += v;
+    return sum / static_cast<double>(values.size());
+  }
+  // Reference: the direction of the mean resultant on the circle (0 when it vanishes). Every
+  // value is moved by whole periods to within half a period of it, then averaged; values that
+  // need no move are summed as they are, so data away from the wrap gets its plain mean.
+  const double to_angle = 2.0 * std::numbers::pi / period;
+  double s = 0.0, c = 0.0;
+  for (const double v : values) {
+    s += std::sin(v * to_angle);
+    c += std::cos(v * to_angle);
+  }
+  const double reference = std::atan2(s, c) / to_angle;
+  for (const double v : values) sum += v + period * std::round((reference - v) / period);
+  return wrap_periodic(sum / static_cast<double>(values.size()), period);
+}
+
 DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_iterations) {
+  return dp_means(points, lambda, max_iterations, Eigen::VectorXd::Zero(points.cols()));
+}
+
+DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_iterations,
+                       const Eigen::VectorXd& periods) {
   if (!(lambda > 0.0)) throw std::invalid_argument("DP-means lambda must be > 0");
+  if (periods.size() != points.cols()) {
+    throw std::invalid_argument("DP-means needs one period per column (0 = not periodic)");
+  }
   DpMeansResult r;
   const Eigen::Index n = points.rows();
   const Eigen::Index d = points.cols();
@@ -16,7 +53,43 @@ DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_ite
     r.converged = true;
     return r;
   }
+  bool periodic = false;
+  for (Eigen::Index c = 0; c < d; ++c) periodic = periodic || periods[c] > 0.0;
+  // Squared distance of a point to a centre, periodic axes wrapped to within half a period.
+  auto distance2 = [&](Eigen::Index i, const Eigen::VectorXd& center) {
+    if (!periodic) return (points.row(i).transpose() - center).squaredNorm();
+    double d2 = 0.0;
+    for (Eigen::Index c = 0; c < d; ++c) {
+      const double x = wrap_periodic(points(i, c) - center[c], periods[c]);
+      d2 += x * x;
+    }
+    return d2;
+  };
+  // Means of the members of every cluster (periodic axes: periodic_mean).
+  auto means = [&](const std::vector<int>& labels, std::size_t k) {
+    std::vector<Eigen::VectorXd> sums(k, Eigen::VectorXd::Zero(d));
+    std::vector<std::size_t> counts(k, 0);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const auto l = static_cast<std::size_t>(labels[static_cast<std::size_t>(i)]);
+      sums[l] += points.row(i).transpose();
+      ++counts[l];
+    }
+    for (std::size_t l = 0; l < k; ++l) {
+      if (counts[l] > 0) sums[l] /= static_cast<double>(counts[l]);
+    }
+    for (Eigen::Index c = 0; c < d && periodic; ++c) {
+      if (!(periods[c] > 0.0)) continue;
+      std::vector<std::vector<double>> values(k);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        values[static_cast<std::size_t>(labels[static_cast<std::size_t>(i)])].push_back(
+            points(i, c));
+      }
+      for (std::size_t l = 0; l < k; ++l) sums[l][c] = periodic_mean(values[l], periods[c]);
+    }
+    return std::make_pair(sums, counts);
+  };
   std::vector<Eigen::VectorXd> centers{points.colwise().mean().transpose()};
+  if (periodic) centers.front() = means(std::vector<int>(static_cast<std::size_t>(n), 0), 1).first[0];
   std::vector<int> previous;
   for (int it = 0; it < max_iterations; ++it) {
     r.iterations = it + 1;
@@ -26,7 +99,7 @@ DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_ite
       double best = std::numeric_limits<double>::infinity();
       int arg = -1;
       for (std::size_t c = 0; c < centers.size(); ++c) {
-        const double d2 = (points.row(i).transpose() - centers[c]).squaredNorm();
+        const double d2 = distance2(i, centers[c]);
         if (d2 < best) {
           best = d2;
           arg = static_cast<int>(c);
@@ -39,19 +112,13 @@ DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_ite
       r.labels[static_cast<std::size_t>(i)] = arg;
     }
     // Update: means of members; empty clusters dropped, survivors keep their creation order.
-    std::vector<Eigen::VectorXd> sums(centers.size(), Eigen::VectorXd::Zero(d));
-    std::vector<std::size_t> counts(centers.size(), 0);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const auto l = static_cast<std::size_t>(r.labels[static_cast<std::size_t>(i)]);
-      sums[l] += points.row(i).transpose();
-      ++counts[l];
-    }
+    const auto [mean, counts] = means(r.labels, centers.size());
     std::vector<int> remap(centers.size(), -1);
     std::vector<Eigen::VectorXd> kept;
     for (std::size_t c = 0; c < centers.size(); ++c) {
       if (counts[c] == 0) continue;
       remap[c] = static_cast<int>(kept.size());
-      kept.push_back(sums[c] / static_cast<double>(counts[c]));
+      kept.push_back(mean[c]);
     }
     for (auto& l : r.labels) l = remap[static_cast<std::size_t>(l)];
     centers = std::move(kept);

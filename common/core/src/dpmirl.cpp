@@ -59,8 +59,13 @@ DpmirlResult dpmirl(std::span<const DpmirlInput> inputs, std::size_t object_coun
       s[3] *= params.pitch_weight;
       pts.row(static_cast<Eigen::Index>(r)) = s.transpose();
     }
-    const DpMeansResult dp = dp_means(pts, params.lambda, params.max_iterations);
+    // Pitch is an angle (forward kinematics gives it in (-pi, pi]): DP-means wraps its
+    // differences and averages it on the circle, so bucket angles either side of +-pi are
+    // neighbours, not 2 pi apart.
+    const Eigen::Vector4d periods(0.0, 0.0, 0.0, 2.0 * std::numbers::pi * params.pitch_weight);
+    const DpMeansResult dp = dp_means(pts, params.lambda, params.max_iterations, periods);
     const std::size_t first = out.subgoals.size();
+    std::vector<std::vector<double>> pitches(static_cast<std::size_t>(dp.centers.rows()));
     for (Eigen::Index c = 0; c < dp.centers.rows(); ++c) {
       Subgoal g;
       g.object = o;
@@ -73,13 +78,16 @@ DpmirlResult dpmirl(std::span<const DpmirlInput> inputs, std::size_t object_coun
       g.mean += states[idx[r]];
       ++g.members;
       out.assignment[idx[r]] = static_cast<int>(first) + dp.labels[r];
+      pitches[static_cast<std::size_t>(dp.labels[r])].push_back(states[idx[r]][3]);
     }
     for (std::size_t k = first; k < out.subgoals.size(); ++k) {
       out.subgoals[k].mean /= static_cast<double>(out.subgoals[k].members);
+      out.subgoals[k].mean[3] = periodic_mean(pitches[k - first], 2.0 * std::numbers::pi);
     }
     for (std::size_t r = 0; r < idx.size(); ++r) {
       Subgoal& g = out.subgoals[first + static_cast<std::size_t>(dp.labels[r])];
-      const ObjectState d = states[idx[r]] - g.mean;
+      ObjectState d = states[idx[r]] - g.mean;
+      d[3] = wrap_periodic(d[3], 2.0 * std::numbers::pi);
       g.covariance += d * d.transpose();
     }
     for (std::size_t k = first; k < out.subgoals.size(); ++k) {
@@ -96,7 +104,8 @@ double subgoal_log_likelihood(const Subgoal& subgoal, const Pose& pose,
                               std::span<const TaskObject> objects) {
   const ObjectState s = to_object_frame(pose, objects[subgoal.object].position);
   const Eigen::LLT<Eigen::Matrix4d> llt(subgoal.covariance);
-  const ObjectState d = s - subgoal.mean;
+  ObjectState d = s - subgoal.mean;
+  d[3] = wrap_periodic(d[3], 2.0 * std::numbers::pi);  // pitch is an angle
   const Eigen::Vector4d z = llt.matrixL().solve(d);
   const double log_det = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
   return -0.5 * (z.squaredNorm() + log_det + kPoseDim * std::log(2.0 * std::numbers::pi));

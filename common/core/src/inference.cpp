@@ -29,6 +29,23 @@ double wrap_angle(double a) {
 
 }  // namespace
 
+std::optional<std::vector<TaskObject>> objects_in_policy_order(const InstructionPolicy& policy,
+                                                               std::span<const TaskObject> objects,
+                                                               std::string* missing) {
+  std::vector<TaskObject> out;
+  out.reserve(policy.object_names.size());
+  for (const std::string& name : policy.object_names) {
+    const auto it = std::find_if(objects.begin(), objects.end(),
+                                 [&](const TaskObject& o) { return o.name == name; });
+    if (it == objects.end()) {
+      if (missing != nullptr) *missing = name;
+      return std::nullopt;
+    }
+    out.push_back(*it);
+  }
+  return out;
+}
+
 const char* plan_event_name(PlanEvent e) {
   switch (e) {
     case PlanEvent::kStart:
@@ -43,6 +60,8 @@ const char* plan_event_name(PlanEvent e) {
       return "time_up";
     case PlanEvent::kAdopted:
       return "adopted";
+    case PlanEvent::kLeft:
+      return "left";
   }
   return "?";
 }
@@ -126,34 +145,31 @@ void Instructor::reset(std::span<const TaskObject> objects) {
   out_.next_ranked.reserve(3);
 }
 
-ObjectState Instructor::state_in(std::size_t k, const Pose& pose) const {
+ObjectState Instructor::state_in(std::size_t k, const ObjectState& point, const Pose& pose) const {
   const Subgoal& g = policy_.subgoals[k];
-  ObjectState d = to_object_frame(pose, objects_[g.object].position) - g.mean;
+  ObjectState d = to_object_frame(pose, objects_[g.object].position) - point;
   d[3] = wrap_angle(d[3]);
   return d;
 }
 
-double Instructor::mahalanobis2(std::size_t k, const Pose& pose) const {
-  const ObjectState d = state_in(k, pose);
+double Instructor::mahalanobis2(std::size_t k, const ObjectState& point, const Pose& pose) const {
+  const ObjectState d = state_in(k, point, pose);
   return d.dot(inverse_cov_[k] * d);
 }
 
-double Instructor::approach_rate(std::size_t k, std::size_t i, const Eigen::VectorXd& q) const {
-  return approach_rate(k, velocity_[i], q);
-}
-
-double Instructor::approach_rate(std::size_t k, const Eigen::VectorXd& v,
+double Instructor::approach_rate(std::size_t k, const ObjectState& point, std::size_t i,
                                  const Eigen::VectorXd& q) const {
-  const Eigen::VectorXd ahead = q + sample_period_ * v;
-  return (mahalanobis2(k, robot_.forward_kinematics(ahead)) -
-          mahalanobis2(k, robot_.forward_kinematics(q))) /
+  const Eigen::VectorXd ahead = q + sample_period_ * velocity_[i];
+  return (mahalanobis2(k, point, robot_.forward_kinematics(ahead)) -
+          mahalanobis2(k, point, robot_.forward_kinematics(q))) /
          sample_period_;
 }
 
-Instructor::Reach Instructor::reach(std::size_t k, const Eigen::VectorXd& v,
-                                    const Eigen::VectorXd& q, double horizon) const {
+Instructor::Reach Instructor::reach(std::size_t k, const ObjectState& point,
+                                    const Eigen::VectorXd& v, const Eigen::VectorXd& q,
+                                    double horizon) const {
   Reach r;
-  r.best_m2 = mahalanobis2(k, robot_.forward_kinematics(q));
+  r.best_m2 = mahalanobis2(k, point, robot_.forward_kinematics(q));
   r.enter_time = r.best_m2 <= policy_.params.guidance.arrive_mahalanobis2
                      ? 0.0
                      : std::numeric_limits<double>::infinity();
@@ -164,7 +180,7 @@ Instructor::Reach Instructor::reach(std::size_t k, const Eigen::VectorXd& v,
       const JointSpec& spec = robot_.joints[static_cast<std::size_t>(j)];
       at[j] = std::clamp(at[j] + v[j] * sample_period_, spec.min_position, spec.max_position);
     }
-    const double m2 = mahalanobis2(k, robot_.forward_kinematics(at));
+    const double m2 = mahalanobis2(k, point, robot_.forward_kinematics(at));
     const double t = s * sample_period_;
     if (m2 < r.best_m2) {
       r.best_m2 = m2;
@@ -235,6 +251,9 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
   const bool by_subgoal = !has_data(from, prev);
   const Eigen::MatrixXd pi = by_subgoal ? policy_.subgoal_transitions() : Eigen::MatrixXd();
   const Pose pose = robot_.forward_kinematics(q);
+  // Holds and moves inside the subgoal describe what experts do there: only while the machine
+  // is there too.
+  const bool inside = mahalanobis2(from, pose) <= g.stay_mahalanobis2;
   for (std::size_t e = edge_begin_[from]; e < edge_begin_[from + 1]; ++e) {
     const SubgoalEdge& edge = policy_.edges[e];
     const std::size_t i = *policy_.primitive_index(edge.primitive);
@@ -254,27 +273,34 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
                    : probs[static_cast<Eigen::Index>(i)];
     c.weight = first * static_cast<double>(edge.count) / static_cast<double>(share);
     if (edge.primitive == still_) {
-      if (only_target >= 0 || edge.duration_mean < g.min_hold || excluded(still_)) continue;
+      if (only_target >= 0 || !inside || edge.duration_mean < g.min_hold || excluded(still_)) {
+        continue;
+      }
       c.timed = true;
       c.duration = edge.duration_mean;
       c.target = static_cast<int>(from);
+      c.point = policy_.subgoals[from].mean;
     } else if (edge.to == from) {
       // A move that stays inside its subgoal has no destination to lead to: it lasts as long
       // as the experts' did.
-      if (only_target >= 0 || excluded(edge.primitive) || blocked(i, q)) continue;
+      if (only_target >= 0 || !inside || excluded(edge.primitive) || blocked(i, q)) continue;
       c.timed = true;
       c.duration = edge.duration_mean;
       c.target = static_cast<int>(from);
+      c.point = policy_.subgoals[from].mean;
     } else {
       if (only_target >= 0 && edge.to != static_cast<std::size_t>(only_target)) continue;
       if (excluded(edge.primitive) || blocked(i, q)) continue;
-      const double m2 = mahalanobis2(edge.to, pose);
+      // Toward where the experts making this move arrived.
+      const ObjectState point = policy_.subgoals[edge.to].mean + edge.arrival_offset;
+      const double m2 = mahalanobis2(edge.to, point, pose);
       if (m2 <= g.arrive_mahalanobis2) continue;  // already there
-      const Reach r = reach(edge.to, velocity_[i], q, kLookAhead);
+      const Reach r = reach(edge.to, point, velocity_[i], q, kLookAhead);
       // A move shorter than the operator's reaction would be overshot, unless it is already
       // under way (the operator's own move being adopted).
       if (!(r.best_m2 <= (1.0 - kMinGain) * m2) || (!under_way && r.best_time < lead())) continue;
       c.target = static_cast<int>(edge.to);
+      c.point = point;
     }
     // One candidate per primitive: its most likely destination.
     auto same = std::find_if(out.begin(), out.end(),
@@ -290,15 +316,16 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
                    [](const Candidate& a, const Candidate& b) { return a.weight > b.weight; });
 }
 
-bool Instructor::closed_loop(int target, const Eigen::VectorXd& q, Candidate& out) const {
+bool Instructor::closed_loop(int target, const ObjectState& point, const Eigen::VectorXd& q,
+                             Candidate& out) const {
   // a_CL: of every primitive the experts used, the one whose motion gets closest to the target.
   const auto k = static_cast<std::size_t>(target);
-  double best = (1.0 - kMinGain) * mahalanobis2(k, robot_.forward_kinematics(q));
+  double best = (1.0 - kMinGain) * mahalanobis2(k, point, robot_.forward_kinematics(q));
   bool found = false;
   for (std::size_t i = 0; i < policy_.primitive_count(); ++i) {
     const PrimitiveCode code = policy_.primitives[i].code;
     if (code == still_ || excluded(code) || blocked(i, q)) continue;
-    const Reach r = reach(k, velocity_[i], q, kLookAhead);
+    const Reach r = reach(k, point, velocity_[i], q, kLookAhead);
     // A move shorter than the operator's reaction would be overshot: not worth instructing.
     if (r.best_m2 < best && r.best_time >= lead()) {
       best = r.best_m2;
@@ -306,6 +333,7 @@ bool Instructor::closed_loop(int target, const Eigen::VectorXd& q, Candidate& ou
       out.target = target;
       out.weight = 1.0;
       out.timed = false;
+      out.point = point;
       found = true;
     }
   }
@@ -333,12 +361,13 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
   InstructionTarget& t = out_.target;
   t.subgoal = c.target;
   t.object = policy_.subgoals[static_cast<std::size_t>(c.target)].object;
-  t.pose = policy_.subgoals[static_cast<std::size_t>(c.target)].mean;
+  t.pose = c.point;
+  point_ = c.point;
   t.timed = c.timed;
   until_ = now_ + c.duration;
   since_ = now_;
   start_distance_ = std::sqrt(
-      mahalanobis2(static_cast<std::size_t>(c.target), robot_.forward_kinematics(q)));
+      mahalanobis2(static_cast<std::size_t>(c.target), point_, robot_.forward_kinematics(q)));
   adopted_checked_ = false;
   fill_next();
 }
@@ -368,7 +397,7 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
   for (const std::size_t k : order) {
     if (mahalanobis2(k, pose) <= policy_.params.guidance.arrive_mahalanobis2) continue;
     Candidate c;
-    if (closed_loop(static_cast<int>(k), q, c)) {
+    if (closed_loop(static_cast<int>(k), policy_.subgoals[k].mean, q, c)) {
       instruct(c, std::span<const Candidate>(&c, 1), why, q);
       return;
     }
@@ -380,6 +409,7 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
   hold.timed = true;
   hold.duration = policy_.params.guidance.min_hold;
   hold.weight = 1.0;
+  hold.point = policy_.subgoals[from].mean;
   instruct(hold, std::span<const Candidate>(&hold, 1), why, q);
 }
 
@@ -392,7 +422,7 @@ void Instructor::replan_toward_target(PlanEvent why, const Eigen::VectorXd& q) {
     return;
   }
   Candidate c;
-  if (closed_loop(target, q, c)) {
+  if (closed_loop(target, point_, q, c)) {
     instruct(c, std::span<const Candidate>(&c, 1), why, q);
     return;
   }
@@ -448,7 +478,7 @@ void Instructor::fill_forecast() {
 void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
   InstructionTarget& t = out_.target;
   const auto k = static_cast<std::size_t>(t.subgoal);
-  const ObjectState d = state_in(k, pose);
+  const ObjectState d = state_in(k, point_, pose);
   t.offset = -d;
   t.distance = d.head<3>().norm();
   t.pitch_error = -d[3];
@@ -464,7 +494,7 @@ void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
   if (idx && !t.timed && distance > arrive) {
     // Ramp down near the target: the predicted time of arrival at theta's speed, over the
     // approach time, so that an operator who follows the bars slows down where experts do.
-    const double rate = approach_rate(k, *idx, q);  // d(m2)/dt
+    const double rate = approach_rate(k, point_, *idx, q);  // d(m2)/dt
     if (rate < 0.0) {
       const double time_to_go = (distance - arrive) / (-rate / (2.0 * distance));
       const GuidanceParams& g = policy_.params.guidance;
@@ -478,13 +508,7 @@ void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
   } else {
     out_.desired_velocity.setZero();
   }
-  for (std::size_t a = 0; a < pattern_->axes.size(); ++a) {
-    const StickAxis& ax = pattern_->axes[a];
-    const double vmax = robot_.joints[ax.joint].max_velocity;
-    out_.joystick[a] =
-        std::clamp(ax.sign * out_.desired_velocity[static_cast<Eigen::Index>(ax.joint)] / vmax,
-                   -1.0, 1.0);
-  }
+  out_.joystick = pattern_->deflections(robot_.joints, out_.desired_velocity);
 }
 
 const Instruction& Instructor::step(double time, const double* position, const double* velocity) {
@@ -596,11 +620,13 @@ const Instruction& Instructor::step(double time, const double* position, const d
     } else if (out_.instructed != still_ &&
                blocked(*policy_.primitive_index(out_.instructed), q)) {
       plan_from(from_, out_.instructed, PlanEvent::kBlocked, q);
+    } else if (out_.instructed != still_ && mahalanobis2(from_, pose) > g.stay_mahalanobis2) {
+      plan_from(from_, out_.instructed, PlanEvent::kLeft, q);
     }
   } else {
     const auto target = static_cast<std::size_t>(out_.target.subgoal);
     const auto idx = *policy_.primitive_index(out_.instructed);
-    const double m2 = mahalanobis2(target, pose);
+    const double m2 = mahalanobis2(target, point_, pose);
     const bool is_blocked = blocked(idx, q);
     // Arrival is the closest approach to the target's mean (where the experts were, on
     // average), inside the arrival region; anticipated by the operator's reaction time: due once
@@ -611,9 +637,9 @@ const Instruction& Instructor::step(double time, const double* position, const d
     // Only whether the closest approach comes within the lead matters here, so the look-ahead
     // stops just past it (a few forward-kinematics calls per sample instead of the full 3 s).
     const double horizon = lead() + 2.0 * sample_period_;
-    const Reach ahead = reach(target, v, q, horizon);
+    const Reach ahead = reach(target, point_, v, q, horizon);
     const bool instruction_done =
-        is_blocked || reach(target, velocity_[idx], q, horizon).best_time <= lead();
+        is_blocked || reach(target, point_, velocity_[idx], q, horizon).best_time <= lead();
     if (ahead.best_time <= lead() && ahead.best_m2 <= arrive) {
       // Plan from where the operator will be when they act on the next instruction.
       plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.best_time));

@@ -1,7 +1,9 @@
 #include "coteach/core/policy.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
+#include <numbers>
 #include <stdexcept>
 #include <tuple>
 
@@ -216,6 +218,11 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
       e.primitive = segs[i].primitive;
       e.duration_mean += duration;  // a sum until divided below
       e.duration_max = std::max(e.duration_max, duration);
+      const Subgoal& goal = p.subgoals[to];
+      ObjectState arrived =
+          to_object_frame(segs[i + 1].start_pose, d.objects[goal.object].position) - goal.mean;
+      arrived[3] = std::remainder(arrived[3], 2.0 * std::numbers::pi);
+      e.arrival_offset += arrived;  // a sum until divided below
       ++e.count;
       const auto a = static_cast<Eigen::Index>(index[segs[i].primitive]);
       const auto b = static_cast<Eigen::Index>(index[segs[i + 1].primitive]);
@@ -225,6 +232,7 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
   }
   for (auto& [key, e] : edges) {
     e.duration_mean /= static_cast<double>(e.count);
+    e.arrival_offset /= static_cast<double>(e.count);
     p.edges.push_back(e);
   }
   if (report) {

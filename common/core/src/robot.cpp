@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 
 #include "coteach/core/demonstration.hpp"
@@ -10,6 +11,33 @@ std::optional<std::size_t> RobotModel::joint_index(std::string_view joint_name) 
     if (joints[j].name == joint_name) return j;
   }
   return std::nullopt;
+}
+
+Eigen::VectorXd ControlPattern::joint_velocities(const std::vector<JointSpec>& joints,
+                                                 std::span<const double> deflections) const {
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(joints.size()));
+  for (std::size_t a = 0; a < axes.size() && a < deflections.size(); ++a) {
+    const StickAxis& ax = axes[a];
+    if (ax.joint >= joints.size() || !std::isfinite(deflections[a])) continue;
+    v[static_cast<Eigen::Index>(ax.joint)] +=
+        ax.sign * std::clamp(deflections[a], -1.0, 1.0) * joints[ax.joint].max_velocity;
+  }
+  return v;
+}
+
+std::vector<double> ControlPattern::deflections(const std::vector<JointSpec>& joints,
+                                                const Eigen::VectorXd& velocity) const {
+  std::vector<double> d;
+  d.reserve(axes.size());
+  for (const StickAxis& ax : axes) {
+    if (ax.joint >= joints.size() || ax.joint >= static_cast<std::size_t>(velocity.size())) {
+      d.push_back(0.0);
+      continue;
+    }
+    const double v = velocity[static_cast<Eigen::Index>(ax.joint)];
+    d.push_back(std::clamp(ax.sign * v / joints[ax.joint].max_velocity, -1.0, 1.0));
+  }
+  return d;
 }
 
 const ControlPattern* RobotModel::find_pattern(std::string_view pattern_name) const {

@@ -145,7 +145,8 @@ struct BoundaryWindow {
 // values the boundary swept over. The partition is exactly the full pass's (v < b01 -> 0,
 // v >= b12 -> 2); a boundary leaving its window triggers a full pass again.
 Accumulator lloyd_full(std::span<const double> values, std::array<double, 3>& means,
-                       int& iterations, int max_iterations) {
+                       int& iterations, int max_iterations, bool& converged) {
+  converged = false;
   const Totals total = totals(values);
   std::array<std::size_t, 3> previous = {std::numeric_limits<std::size_t>::max(), 0, 0};
   Accumulator acc;
@@ -163,7 +164,10 @@ Accumulator lloyd_full(std::span<const double> values, std::array<double, 3>& me
     const double b12 = 0.5 * (means[1] + means[2]);
     const Accumulator ref = lloyd_pass(values, total, means);
     acc = ref;
-    if (update(ref)) return acc;
+    if (update(ref)) {
+      converged = true;
+      return acc;
+    }
     BoundaryWindow w01, w12;
     const double h01 = 0.05 * (means[1] - means[0]);
     const double h12 = 0.05 * (means[2] - means[1]);
@@ -203,7 +207,10 @@ Accumulator lloyd_full(std::span<const double> values, std::array<double, 3>& me
       acc.count[1] = values.size() - acc.count[0] - acc.count[2];
       acc.sum[1] = total.sum - acc.sum[0] - acc.sum[2];
       acc.squares[1] = total.squares - acc.squares[0] - acc.squares[2];
-      if (update(acc)) return acc;
+      if (update(acc)) {
+        converged = true;
+        return acc;
+      }
     }
   }
   return acc;
@@ -247,13 +254,25 @@ KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations) {
     return sorted[static_cast<std::size_t>(q * static_cast<double>(sorted.size() - 1))];
   };
   std::array<double, 3> means = {quantile(1.0 / 6.0), quantile(0.5), quantile(5.0 / 6.0)};
-  int it = 0;
+  if (max_iterations < 1) throw std::invalid_argument("k-means max_iterations must be >= 1");
+  // The subsamples only warm-start the full data, each with its own budget (stopping one early
+  // just starts the next level less close); the full data must reach a Lloyd fixed point.
+  int warm = 0;
   for (; stride > 1; stride /= 16) {
     const std::vector<double> sub = strided(stride);
-    lloyd(sub, means, it, max_iterations);
+    int level = 0;
+    lloyd(sub, means, level, max_iterations);
+    warm += level;
   }
-  const Accumulator acc = lloyd_full(values, means, it, max_iterations);
-  r.iterations = it;
+  int it = 0;
+  bool converged = false;
+  const Accumulator acc = lloyd_full(values, means, it, max_iterations, converged);
+  if (!converged) {
+    throw std::runtime_error("k-means (k = 3) on " + std::to_string(n) +
+                             " values did not converge in " + std::to_string(max_iterations) +
+                             " Lloyd passes (segmentation max_iterations); raise it");
+  }
+  r.iterations = warm + it;
   // Clusters in ascending order of mean (Lloyd keeps the order of 1-D means; sorting guards
   // degenerate inputs with coinciding means).
   std::array<int, 3> order = {0, 1, 2};
@@ -404,14 +423,6 @@ PrimitiveCode MotionClassifier::classify(const double* velocity) const {
     code |= static_cast<PrimitiveCode>(classify(j, velocity[j])) << (2 * j);
   }
   return code;
-}
-
-Motion SegmentationModel::classify(std::size_t joint, double v) const {
-  return MotionClassifier(*this).classify(joint, v);
-}
-
-PrimitiveCode SegmentationModel::classify(const double* velocity) const {
-  return MotionClassifier(*this).classify(velocity);
 }
 
 std::vector<PrimitiveCode> classify_samples(const SegmentationModel& model,

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -23,6 +24,7 @@ enum class PlanEvent : std::uint8_t {
   kTimeUp = 4,     ///< a timed instruction (a hold, a move within a subgoal) lasted as long as
                    ///< the experts' did
   kAdopted = 5,    ///< the operator's own move is one experts make here: the plan follows it
+  kLeft = 6,       ///< a timed move took the machine out of its subgoal: plan onward from there
 };
 const char* plan_event_name(PlanEvent e);  ///< "start", "arrived", ...
 
@@ -68,6 +70,14 @@ struct Instruction {
   PlanEvent event = PlanEvent::kStart;  ///< why the instruction last changed
 };
 
+/// The task objects in the policy's order (InstructionPolicy::object_names), matched by name
+/// (the first object of each name): what Instructor::reset takes, whatever order a robot or a
+/// dataset names them in. Objects the policy does not name are left out. nullopt when an object
+/// the policy needs is not there; *missing (if given) is then its name.
+std::optional<std::vector<TaskObject>> objects_in_policy_order(const InstructionPolicy& policy,
+                                                               std::span<const TaskObject> objects,
+                                                               std::string* missing = nullptr);
+
 /// The operator's next primitive as the plan has it: the instruction when the operator is not
 /// doing it yet, else what follows it (pauses are never instructed).
 const std::vector<PrimitiveCode>& predicted_next(const Instruction& ins);
@@ -96,15 +106,24 @@ class Instructor {
     double weight = 0.0;
     bool timed = false;
     double duration = 0.0;  ///< [s] of a timed instruction
+    /// Where the move ends, in the target's object frame: the experts' arrival for this edge,
+    /// or the target subgoal's mean.
+    ObjectState point = ObjectState::Zero();
   };
 
-  ObjectState state_in(std::size_t k, const Pose& pose) const;
-  double mahalanobis2(std::size_t k, const Pose& pose) const;
+  /// Pose in subgoal k's object frame minus `point` (pitch wrapped).
+  ObjectState state_in(std::size_t k, const ObjectState& point, const Pose& pose) const;
+  /// Squared Mahalanobis distance (subgoal k's covariance) from `point` to the pose.
+  double mahalanobis2(std::size_t k, const ObjectState& point, const Pose& pose) const;
+  /// Same from subgoal k's mean.
+  double mahalanobis2(std::size_t k, const Pose& pose) const {
+    return mahalanobis2(k, policy_.subgoals[k].mean, pose);
+  }
   /// d/dt of the squared Mahalanobis distance to subgoal k when moving with primitive index i's
   /// velocity from joint positions q [1/s].
-  double approach_rate(std::size_t k, std::size_t i, const Eigen::VectorXd& q) const;
-  /// Same along joint velocities v [rad/s].
-  double approach_rate(std::size_t k, const Eigen::VectorXd& v, const Eigen::VectorXd& q) const;
+  /// Toward `point` in k's frame (the target's), with k's covariance.
+  double approach_rate(std::size_t k, const ObjectState& point, std::size_t i,
+                       const Eigen::VectorXd& q) const;
   /// Where moving on with joint velocities v [rad/s] from q leads, over the look-ahead horizon
   /// (joints stop at their limits): the closest approach to subgoal k and when it comes, and
   /// when the arrival region is entered (infinity if never).
@@ -114,8 +133,8 @@ class Instructor {
     double enter_time = 0.0;  ///< [s]
   };
   /// horizon [s]: how far to look (a closest approach later than it is reported at it).
-  Reach reach(std::size_t k, const Eigen::VectorXd& v, const Eigen::VectorXd& q,
-              double horizon) const;
+  Reach reach(std::size_t k, const ObjectState& point, const Eigen::VectorXd& v,
+              const Eigen::VectorXd& q, double horizon) const;
   bool blocked(std::size_t i, const Eigen::VectorXd& q) const;
   /// Joint positions after moving with v [rad/s] for dt [s], stopped at the limits.
   Eigen::VectorXd advance(const Eigen::VectorXd& q, const Eigen::VectorXd& v, double dt) const;
@@ -126,7 +145,8 @@ class Instructor {
   bool has_data(std::size_t k, PrimitiveCode prev) const;
   void candidates_at(std::size_t from, PrimitiveCode prev, const Eigen::VectorXd& q, int only_target,
                      std::vector<Candidate>& out, bool under_way = false) const;
-  bool closed_loop(int target, const Eigen::VectorXd& q, Candidate& out) const;
+  bool closed_loop(int target, const ObjectState& point, const Eigen::VectorXd& q,
+                   Candidate& out) const;
   bool excluded(PrimitiveCode code) const;
   /// [s] How early an instruction must come: the operator's reaction, at least one sample.
   double lead() const { return std::max(reaction_, sample_period_); }
@@ -168,6 +188,7 @@ class Instructor {
   double since_ = 0.0;                // [s] when the instruction started
   double start_distance_ = 0.0;       // Mahalanobis distance to the target then
   double until_ = 0.0;                // [s] end of a timed instruction
+  ObjectState point_ = ObjectState::Zero();  // where the instruction ends, in the target's frame
   PrimitiveCode replaced_ = 0;        // the instruction before the current one
   double replaced_at_ = -1e300;       // [s] when it was replaced
   bool adopted_checked_ = false;      // the current operator primitive was considered for adoption

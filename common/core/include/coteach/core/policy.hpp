@@ -21,6 +21,11 @@ struct GuidanceParams {
   /// The target subgoal is reached inside this squared Mahalanobis radius of its Gaussian: 3.36,
   /// the median of a 4-D Gaussian (chi-square, 4 dof), i.e. as close as the median expert.
   double arrive_mahalanobis2 = 3.36;
+  /// A timed instruction (a hold, a move the experts make without leaving the subgoal) applies
+  /// only while the pose stays inside this squared Mahalanobis radius of its subgoal: 13.28, the
+  /// 99 % quantile of a 4-D Gaussian, where nearly all the experts' own states there lie.
+  /// Outside it, the experts' data for "inside the subgoal" no longer describes the state.
+  double stay_mahalanobis2 = 13.28;
   /// [s] Within this predicted time of arrival the instructed speed ramps down linearly...
   double approach_time = 0.3;
   /// ...but never below this fraction of theta's mean speed (slower motions are not recognised).
@@ -70,6 +75,11 @@ struct SubgoalEdge {
   std::size_t count = 0;       ///< training segments
   double duration_mean = 0.0;  ///< [s] mean duration of those segments
   double duration_max = 0.0;   ///< [s] longest of them
+  /// Where those experts arrived, as an offset from `to`'s mean in its object frame: the mean
+  /// start state of the segments that followed, minus the mean; x, y, z [m], pitch [rad]
+  /// (wrapped). A subgoal pools the arrivals of every move that reaches it; this is the part of
+  /// it that this move reached, the "until" of the instruction. Zero: the subgoal's mean.
+  ObjectState arrival_offset = ObjectState::Zero();
 };
 
 struct TrainingSummary {

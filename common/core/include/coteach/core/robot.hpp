@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -43,6 +44,17 @@ struct StickAxis {
 struct ControlPattern {
   std::string name;  ///< e.g. "iso", "sae"
   std::vector<StickAxis> axes;
+
+  /// The one rule from sticks to joints. Joint velocities [rad/s], one per joint, that stick
+  /// deflections command (one per axis, in axes' order; missing ones count as 0): each axis adds
+  /// sign * clamp(deflection, -1, 1) * max_velocity of its joint. A deflection that is not
+  /// finite, or an axis whose joint is not in `joints`, adds nothing.
+  Eigen::VectorXd joint_velocities(const std::vector<JointSpec>& joints,
+                                   std::span<const double> deflections) const;
+  /// And back: the deflection of each axis that commands joint velocities v [rad/s],
+  /// clamp(sign * v[joint] / max_velocity, -1, 1); 0 for an axis whose joint is out of range.
+  std::vector<double> deflections(const std::vector<JointSpec>& joints,
+                                  const Eigen::VectorXd& velocity) const;
 };
 
 struct RobotModel {

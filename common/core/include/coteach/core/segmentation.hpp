@@ -53,11 +53,6 @@ struct SegmentationModel {
   std::vector<JointClassModel> joints;
 
   std::size_t dof() const { return joints.size(); }
-  /// Class of one joint velocity v [rad/s]. Convenience: builds a MotionClassifier per call; use
-  /// MotionClassifier for per-sample work.
-  Motion classify(std::size_t joint, double v) const;
-  /// Primitive for one velocity vector (dof() entries) [rad/s]. Same note as above.
-  PrimitiveCode classify(const double* velocity) const;
 };
 
 /// The per-sample rule of a SegmentationModel with its constants (log weights, normalisers,
@@ -87,6 +82,9 @@ struct KMeans1dResult {
   std::array<std::size_t, 3> counts{};
   int iterations = 0;
 };
+/// Throws std::runtime_error when the full data reaches no Lloyd fixed point within
+/// max_iterations passes (the subsample warm start has its own budget per level), and
+/// std::invalid_argument when max_iterations < 1: it never returns an unfinished partition.
 KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations);
 
 /// Fits the per-joint class model on the velocities of all demonstrations, pooled per joint.

@@ -10,4 +10,5 @@ add_library(coteach_io STATIC
 )
 target_include_directories(coteach_io PUBLIC include)
 target_link_libraries(coteach_io PUBLIC coteach_core PRIVATE yaml-cpp OpenSSL::Crypto)
-target_sources(coteach_io PRIVATE src/params_yaml.cpp src/labels_csv.cpp src/text_file.cpp)
+target_sources(coteach_io PRIVATE src/params_yaml.cpp src/labels_csv.cpp src/text_file.cpp
+  src/input_file.cpp)

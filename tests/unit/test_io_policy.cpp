@@ -79,7 +79,9 @@ InstructionPolicy make_policy() {
   p.summary = {5, 1234, 40, 49.36};
   p.edges = {{0, coteach::primitive_from_string("12", 2), 1, 3, 1.25, 2.0},
              {1, coteach::primitive_from_string("21", 2), 0, 2, 0.5, 0.75}};
+  p.edges[0].arrival_offset << 0.01, -0.02, 0.005, 0.125;
   p.params.guidance.approach_time = 0.25;
+  p.params.guidance.stay_mahalanobis2 = 20.0;
   return p;
 }
 
@@ -100,6 +102,7 @@ void expect_same(const InstructionPolicy& a, const InstructionPolicy& b) {
   EXPECT_EQ(a.params.error_probability, b.params.error_probability);
   EXPECT_EQ(a.params.gate_mahalanobis2, b.params.gate_mahalanobis2);
   EXPECT_EQ(a.params.guidance.arrive_mahalanobis2, b.params.guidance.arrive_mahalanobis2);
+  EXPECT_EQ(a.params.guidance.stay_mahalanobis2, b.params.guidance.stay_mahalanobis2);
   EXPECT_EQ(a.params.guidance.approach_time, b.params.guidance.approach_time);
   EXPECT_EQ(a.params.guidance.min_speed_fraction, b.params.guidance.min_speed_fraction);
   EXPECT_EQ(a.params.guidance.min_hold, b.params.guidance.min_hold);
@@ -114,6 +117,7 @@ void expect_same(const InstructionPolicy& a, const InstructionPolicy& b) {
     EXPECT_EQ(a.edges[e].count, b.edges[e].count);
     EXPECT_EQ(a.edges[e].duration_mean, b.edges[e].duration_mean);
     EXPECT_EQ(a.edges[e].duration_max, b.edges[e].duration_max);
+    EXPECT_EQ(a.edges[e].arrival_offset, b.edges[e].arrival_offset);
   }
   EXPECT_EQ(a.segmentation.params.eta, b.segmentation.params.eta);
   ASSERT_EQ(a.segmentation.joints.size(), b.segmentation.joints.size());
@@ -232,6 +236,24 @@ TEST(PolicyYaml, TextHasTheDocumentedLayout) {
             "content_hash: " + coteach::io::policy_content_hash(text.substr(0, pos)) + "\n");
 }
 
+// The one owner of "find the content_hash line": policy_text_hash, and parse_policy's result.
+TEST(PolicyYaml, TheTextHashIsTheRecordedHash) {
+  const std::string text = coteach::io::policy_to_yaml(make_policy());
+  const std::size_t pos = text.rfind("content_hash: ");
+  const std::string recorded = text.substr(pos + 14, 64);
+  EXPECT_EQ(coteach::io::policy_text_hash(text), recorded);
+  std::string parsed;
+  (void)coteach::io::parse_policy(text, "policy.yaml", &loader(), &parsed);
+  EXPECT_EQ(parsed, recorded);
+  // A text without the line: the hash of all of it (what a damaged offer is compared by).
+  EXPECT_EQ(coteach::io::policy_text_hash(text.substr(0, pos)),
+            coteach::io::policy_content_hash(text.substr(0, pos)));
+  // A key that merely contains the words is not the hash line.
+  const std::string tricky = "x_content_hash: 1\n" + text;
+  EXPECT_EQ(coteach::io::policy_text_hash(tricky),
+            coteach::io::policy_content_hash(tricky.substr(0, tricky.rfind("\ncontent_hash:") + 1)));
+}
+
 TEST(PolicyYaml, SaveAndLoadFile) {
   TempDir dir;
   const fs::path file = dir.path() / "policy.yaml";
@@ -319,6 +341,23 @@ TEST(PolicyYaml, ProbabilitiesMustSumToOneAndMatchTheCounts) {
   EXPECT_NEAR(pi(1, 0), 2.1 / 2.2, 1e-15);
 }
 
+// A coteach-policy/2 file written before `guidance.stay_mahalanobis2` and the edges'
+// `arrival_offset` existed still loads: the stay radius takes its default (13.28) and every
+// arrival offset is zero (the subgoal's mean).
+TEST(PolicyYaml, FilesWithoutTheLaterOptionalKeysStillLoad) {
+  std::string text = coteach::io::policy_to_yaml(make_policy());
+  text = replace_once(text, ", arrival_offset: [0.01, -0.02, 0.005, 0.125]}", "}");
+  const std::size_t stay = text.find("    stay_mahalanobis2: ");
+  ASSERT_NE(stay, std::string::npos);
+  text.erase(stay, text.find('\n', stay) + 1 - stay);
+  const std::size_t at = text.find(", arrival_offset: [");
+  ASSERT_NE(at, std::string::npos);
+  text.erase(at, text.find('}', at) - at);
+  const InstructionPolicy p = coteach::io::parse_policy(rehash(text), "old.yaml", nullptr);
+  EXPECT_EQ(p.params.guidance.stay_mahalanobis2, 13.28);
+  for (const coteach::SubgoalEdge& e : p.edges) EXPECT_TRUE(e.arrival_offset.isZero()) << e.from;
+}
+
 TEST(PolicyYaml, ValidationNamesLineAndField) {
   const std::string text = coteach::io::policy_to_yaml(make_policy());
   struct Case {
@@ -326,12 +365,13 @@ TEST(PolicyYaml, ValidationNamesLineAndField) {
   };
   const Case cases[] = {
       {"schema: coteach-policy/2", "schema: coteach-policy/1", "schema", "retrain"},
-      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 2, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "edges[0].from", "below 2"},
-      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 0, primitive: \"11\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "edges[0].primitive", "not a primitive"},
-      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 0, primitive: \"12\", to: 1, count: 0, duration_mean: 1.25, duration_max: 2.0}", "edges[0].count", "at least 1"},
-      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 0.5}", "edges[0].duration_max",
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "  - {from: 2, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "edges[0].from", "below 2"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "  - {from: 0, primitive: \"11\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "edges[0].primitive", "not a primitive"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "  - {from: 0, primitive: \"12\", to: 1, count: 0, duration_mean: 1.25, duration_max: 2.0,", "edges[0].count", "at least 1"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 0.5,", "edges[0].duration_max",
        "at least duration_mean"},
-      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "  - {from: 1, primitive: \"21\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0}", "edges[1]", "sorted"},
+      {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "  - {from: 1, primitive: \"21\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "edges[1]", "sorted"},
+      {"arrival_offset: [0.01, -0.02, 0.005, 0.125]}", "arrival_offset: [0.01, -0.02, 1.0e9, 0.125]}", "edges[0].arrival_offset", "within 100"},
       {"training:\n", "extra: 1\ntraining:\n", "extra", "unknown key"},
       {"  smoothing: 0.1", "  smoothing: .nan", "params.smoothing", "finite"},
       {"  smoothing: 0.1", "  smoothing: -0.1", "params.smoothing", "must be in"},

@@ -27,6 +27,18 @@ void set_latest_limits(fdds::ResourceLimitsQosPolicy& limits, int max_instances)
   limits.max_samples = max_instances;
 }
 
+// Per-robot topics (keyed by robot id): how many robots a reader or writer tracks over its
+// lifetime. Fast DDS's default (10 instances) made the 11th robot id ever seen unanswerable:
+// instances are not reclaimed while their writer lives, so a policy server that had answered
+// ten ids (a few of them malformed) could never answer a new robot.
+constexpr int kMaxRobots = 256;
+
+void set_per_robot_limits(fdds::ResourceLimitsQosPolicy& limits, int depth) {
+  limits.max_instances = kMaxRobots;
+  limits.max_samples_per_instance = depth;
+  limits.max_samples = kMaxRobots * depth;
+}
+
 // The default heartbeat period (3 s) means a lone sample is acknowledged (and a lost fragment
 // of a large one repaired) only seconds later; wait_for_acknowledgments() then times out.
 void set_fast_heartbeat(fdds::DataWriterQos& q) {
@@ -42,6 +54,7 @@ fdds::DataWriterQos live_state_writer(Milliseconds deadline) {
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1;
   q.deadline().period = duration(deadline);
+  set_per_robot_limits(q.resource_limits(), 1);
   return q;
 }
 
@@ -52,6 +65,7 @@ fdds::DataReaderQos live_state_reader(Milliseconds deadline) {
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1;
   q.deadline().period = duration(deadline);
+  set_per_robot_limits(q.resource_limits(), 1);
   return q;
 }
 
@@ -106,6 +120,7 @@ fdds::DataWriterQos event_writer(int depth) {
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
+  set_per_robot_limits(q.resource_limits(), depth);
   set_fast_heartbeat(q);
   return q;
 }
@@ -116,6 +131,7 @@ fdds::DataReaderQos event_reader(int depth) {
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
+  set_per_robot_limits(q.resource_limits(), depth);
   return q;
 }
 

@@ -76,9 +76,44 @@ void sync_directory(const fs::path& path) {
   ::close(fd);
 }
 
+// A character device (/dev/null, a terminal) or a FIFO is written to, never replaced: renaming a
+// regular file over /dev/null would turn the device into a file. Returns false for any other
+// target (including one that does not exist).
+bool write_stream_target(const fs::path& path, std::string_view content) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !(S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode))) {
+    return false;
+  }
+  // O_NONBLOCK: opening a FIFO nobody reads fails (ENXIO) instead of waiting forever.
+  const int fd = ::open(path.c_str(), O_WRONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    throw write_error(path, err == ENXIO ? "no process is reading this FIFO" : "cannot open",
+                      err);
+  }
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  const char* data = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      throw write_error(path, "write failed", err);
+    }
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::close(fd) != 0) throw write_error(path, "close failed", errno);
+  return true;
+}
+
 }  // namespace
 
 void write_file_atomic(const fs::path& path, std::string_view content) {
+  if (write_stream_target(path, content)) return;
   const fs::path temp = temp_path_for(path);
   write_temp(path, temp, content);
   if (::rename(temp.c_str(), path.c_str()) != 0) {

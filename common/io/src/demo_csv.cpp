@@ -12,6 +12,7 @@
 
 #include "coteach/io/atomic_file.hpp"
 #include "coteach/io/error.hpp"
+#include "coteach/io/input_file.hpp"
 #include "yaml_util.hpp"
 
 namespace coteach::io {
@@ -34,10 +35,23 @@ bool is_skipped(std::string_view line) {
   return t.empty() || t.front() == '#';
 }
 
+constexpr std::string_view kBom = "\xEF\xBB\xBF";
+
+[[noreturn]] void line_too_long(const std::string& source, int line, std::uint64_t offset) {
+  const std::size_t limit = input_limits().max_line_bytes;
+  throw InputError(source, line, "",
+                   "line longer than the limit of " + std::to_string(limit) +
+                       " bytes (it starts at byte offset " + std::to_string(offset) +
+                       "; raise the limit with COTEACH_INPUT_LIMITS=line=SIZE)");
+}
+
 // Physical lines of an in-memory text, numbered from 1; '\r' of CRLF files is left to trim().
+// A UTF-8 byte order mark before the first line is skipped.
 class TextLines {
  public:
-  explicit TextLines(std::string_view text) : text_(text) {}
+  TextLines(std::string_view text, const std::string& source) : text_(text), source_(source) {
+    if (text_.substr(0, kBom.size()) == kBom) pos_ = kBom.size();
+  }
 
   bool next(std::string_view& line) {
     if (pos_ >= text_.size()) return false;
@@ -45,28 +59,34 @@ class TextLines {
     const void* nl = std::memchr(begin, '\n', text_.size() - pos_);
     const std::size_t len =
         nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin) : text_.size() - pos_;
+    if (len > input_limits().max_line_bytes) line_too_long(source_, number_ + 1, pos_);
     line = std::string_view(begin, len);
+    offset_ = pos_;
     pos_ += len + 1;
     ++number_;
     return true;
   }
   int number() const { return number_; }
+  std::uint64_t offset() const { return offset_; }
 
  private:
   std::string_view text_;
+  const std::string& source_;
   std::size_t pos_ = 0;
+  std::uint64_t offset_ = 0;
   int number_ = 0;
 };
 
-// Physical lines of a stream, read in large chunks into one reused buffer: long recordings are
+// Physical lines of a file, read in large chunks into one reused buffer: long recordings are
 // parsed without holding the whole file in memory (touching fresh memory is what dominates the
-// cost of reading a big file). A line is valid until the next call.
+// cost of reading a big file). A line is valid until the next call. Lines are bounded
+// (InputLimits::max_line_bytes), so a file without newlines cannot grow the buffer.
 class StreamLines {
  public:
-  StreamLines(std::istream& in, const std::string& source)
-      : in_(in), source_(source), buffer_(1 << 20) {}
+  explicit StreamLines(InputFile& in) : in_(in), buffer_(1 << 20) { in_.rewind(); }
 
   bool next(std::string_view& line) {
+    const std::size_t max_line = input_limits().max_line_bytes;
     while (true) {
       const std::size_t left = end_ - pos_;
       const void* nl = left ? std::memchr(buffer_.data() + pos_, '\n', left) : nullptr;
@@ -74,32 +94,40 @@ class StreamLines {
         const std::size_t len =
             nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - (buffer_.data() + pos_))
                : left;
-        line = std::string_view(buffer_.data() + pos_, len);
+        std::size_t skip = 0;
+        if (number_ == 0 && std::string_view(buffer_.data() + pos_, len).substr(0, 3) == kBom) {
+          skip = kBom.size();
+        }
+        if (len - skip > max_line) line_too_long(in_.source(), number_ + 1, base_ + pos_);
+        line = std::string_view(buffer_.data() + pos_ + skip, len - skip);
+        offset_ = base_ + pos_ + skip;
         pos_ += nl ? len + 1 : len;
         ++number_;
         return true;
       }
       if (eof_) return false;
+      if (left > max_line + kBom.size()) line_too_long(in_.source(), number_ + 1, base_ + pos_);
       // Keep the incomplete line, grow only for lines longer than the buffer.
       std::memmove(buffer_.data(), buffer_.data() + pos_, left);
+      base_ += pos_;
       end_ = left;
       pos_ = 0;
       if (end_ == buffer_.size()) buffer_.resize(2 * buffer_.size());
-      in_.read(buffer_.data() + end_, static_cast<std::streamsize>(buffer_.size() - end_));
-      const std::streamsize got = in_.gcount();
-      if (in_.bad()) throw InputError(source_, number_ + 1, "", "read error");
-      end_ += static_cast<std::size_t>(got);
+      const std::size_t got = in_.read(buffer_.data() + end_, buffer_.size() - end_);
+      end_ += got;
       if (got == 0) eof_ = true;
     }
   }
   int number() const { return number_; }
+  std::uint64_t offset() const { return offset_; }
 
  private:
-  std::istream& in_;
-  const std::string& source_;
+  InputFile& in_;
   std::vector<char> buffer_;
   std::size_t pos_ = 0;
   std::size_t end_ = 0;
+  std::uint64_t base_ = 0;    // file offset of buffer_[0]
+  std::uint64_t offset_ = 0;  // file offset of the current line
   bool eof_ = false;
   int number_ = 0;
 };
@@ -206,7 +234,8 @@ std::size_t count_rows(Lines& lines) {
 // Parses the data rows straight into the demonstration's columns (allocated for `rows`).
 template <typename Lines>
 void read_rows(Lines& lines, const Layout& layout, const std::string& source, std::size_t rows,
-               Demonstration& demo) {
+               Demonstration& demo, std::vector<int>& row_lines) {
+  row_lines.assign(rows, 0);
   std::string_view line;
   while (lines.number() < layout.header_line && lines.next(line)) {
   }
@@ -255,7 +284,11 @@ void read_rows(Lines& lines, const Layout& layout, const std::string& source, st
         if (result.ec != std::errc() || !whole || !std::isfinite(v)) {
           const std::string& name = layout.header[col];
           if (field.empty()) fail(source, ln, name, "empty field");
-          const std::string quoted = "'" + std::string(field) + "'";
+          std::string quoted = "'" + excerpt(field) + "'";
+          if (field.size() > 64) {
+            quoted += " at byte offset " +
+                      std::to_string(lines.offset() + static_cast<std::uint64_t>(p - line.data()));
+          }
           if (result.ec == std::errc::result_out_of_range && whole) {
             fail(source, ln, name, quoted + " is out of range");
           }
@@ -263,6 +296,15 @@ void read_rows(Lines& lines, const Layout& layout, const std::string& source, st
             fail(source, ln, name, quoted + " is not a number");
           }
           fail(source, ln, name, quoted + " is not finite");
+        }
+        // Bounded so that squares and sums over millions of samples stay finite: the value that
+        // would break the model is named here, not as a non-finite policy later.
+        const double bound = layout.slot[col] == 0 ? kMaxCsvTime : kMaxCsvValue;
+        if (!(std::abs(v) <= bound)) {
+          fail(source, ln, layout.header[col],
+               "'" + excerpt(field) + "' is too large: |value| must be at most " +
+                   detail::format_double(bound) +
+                   (layout.slot[col] == 0 ? " s" : " (rad, rad/s or m)"));
         }
         out[row] = v;
       }
@@ -279,6 +321,13 @@ void read_rows(Lines& lines, const Layout& layout, const std::string& source, st
            "time " + detail::format_double(demo.time[row]) + " is not greater than the previous " +
                detail::format_double(demo.time[row - 1]) + " (time must be strictly increasing)");
     }
+    if (row > 0 && !(demo.time[row] - demo.time[row - 1] >= kMinCsvTimeStep)) {
+      fail(source, ln, "time",
+           "time step " + detail::format_double(demo.time[row] - demo.time[row - 1]) +
+               " s is shorter than the minimum " + detail::format_double(kMinCsvTimeStep) +
+               " s (sample rates up to 1 MHz)");
+    }
+    row_lines[row] = ln;
     ++row;
   }
   if (row != rows) fail(source, 0, "", "the file changed while it was being read");
@@ -297,6 +346,7 @@ Demonstration parse_lines(MakeLines make_lines, const std::string& source,
     rows = count_rows(lines);
   }
   Demonstration demo;
+  std::vector<int> row_lines;
   demo.name = std::filesystem::path(source).stem().string();
   const auto t = static_cast<Eigen::Index>(rows);
   const auto dof = static_cast<Eigen::Index>(robot.dof());
@@ -306,13 +356,27 @@ Demonstration parse_lines(MakeLines make_lines, const std::string& source,
   if (layout.has_pose) demo.pose.resize(t, kPoseDim);
   {
     auto lines = make_lines();
-    read_rows(lines, layout, source, rows, demo);
+    read_rows(lines, layout, source, rows, demo, row_lines);
   }
   if (rows < 3) {
     fail(source, 0, "time",
          "only " + std::to_string(rows) + " samples; a demonstration needs at least 3");
   }
-  if (!layout.has_velocity) demo.velocity = central_differences(demo.time, demo.position);
+  if (!layout.has_velocity) {
+    demo.velocity = central_differences(demo.time, demo.position);
+    for (Eigen::Index i = 0; i < demo.velocity.rows(); ++i) {
+      for (Eigen::Index j = 0; j < demo.velocity.cols(); ++j) {
+        const double v = demo.velocity(i, j);
+        if (!(std::abs(v) <= kMaxCsvValue)) {
+          fail(source, row_lines[static_cast<std::size_t>(i)],
+               robot.joints[static_cast<std::size_t>(j)].name + ".pos",
+               "the velocity computed from the positions is " + detail::format_double(v) +
+                   " rad/s; |velocity| must be at most " + detail::format_double(kMaxCsvValue) +
+                   " rad/s (a jump in position or a tiny time step)");
+        }
+      }
+    }
+  }
   if (!layout.has_pose) demo.pose = poses_from_positions(robot, demo.position);
   return demo;
 }
@@ -335,20 +399,12 @@ Demonstration parse_demo_csv(std::istream& in, const std::string& source_name,
     content.append(buffer, static_cast<std::size_t>(in.gcount()));
   }
   if (in.bad()) throw InputError(source_name, 0, "", "read error");
-  return parse_lines([&] { return TextLines(content); }, source_name, robot);
+  return parse_lines([&] { return TextLines(content, source_name); }, source_name, robot);
 }
 
 Demonstration load_demo_csv(const std::filesystem::path& path, const RobotModel& robot) {
-  const std::string source = path.string();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(source, 0, "", "cannot open file");
-  return parse_lines(
-      [&] {
-        in.clear();
-        in.seekg(0);
-        return StreamLines(in, source);
-      },
-      source, robot);
+  InputFile in(path, InputKind::kDemoCsv);
+  return parse_lines([&] { return StreamLines(in); }, in.source(), robot);
 }
 
 void write_demo_csv(const std::filesystem::path& path, const Demonstration& demo,

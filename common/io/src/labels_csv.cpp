@@ -2,10 +2,11 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "coteach/io/error.hpp"
+#include "coteach/io/input_file.hpp"
 
 namespace coteach::io {
 namespace {
@@ -27,15 +28,24 @@ std::vector<std::string_view> split(std::string_view line) {
 std::vector<PrimitiveCode> load_labels_csv(const std::filesystem::path& path, std::size_t dof,
                                            const std::vector<double>& time) {
   const std::string file = path.string();
-  std::ifstream in(path);
-  if (!in) throw InputError(file, 0, "", "cannot open label file");
+  std::string text = read_input_file(path, InputKind::kLabels);
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);  // UTF-8 byte order mark
+  std::istringstream in(text);
   std::string line;
+  std::uint64_t offset = 0;
   int line_no = 0;
   int time_col = -1, prim_col = -1;
   std::size_t columns = 0;
   std::vector<PrimitiveCode> out;
   while (std::getline(in, line)) {
     ++line_no;
+    if (line.size() > input_limits().max_line_bytes) {
+      throw InputError(file, line_no, "",
+                       "line longer than the limit of " +
+                           std::to_string(input_limits().max_line_bytes) +
+                           " bytes (it starts at byte offset " + std::to_string(offset) + ")");
+    }
+    offset += line.size() + 1;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
     const auto fields = split(line);
@@ -62,10 +72,10 @@ std::vector<PrimitiveCode> load_labels_csv(const std::filesystem::path& path, st
     double v = 0.0;
     const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
     if (r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(v)) {
-      throw InputError(file, line_no, "time", "'" + std::string(t) + "' is not a finite number");
+      throw InputError(file, line_no, "time", "'" + excerpt(t) + "' is not a finite number");
     }
     if (std::abs(v - time[row]) > 1e-6) {
-      throw InputError(file, line_no, "time", "label time " + std::string(t) +
+      throw InputError(file, line_no, "time", "label time " + excerpt(t) +
                                                   " s does not match the recording's sample " +
                                                   std::to_string(row) + " time");
     }

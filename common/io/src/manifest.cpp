@@ -1,11 +1,13 @@
 #include "coteach/io/manifest.hpp"
 #include "coteach/io/text_file.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
 #include "coteach/io/demo_csv.hpp"
 #include "coteach/io/error.hpp"
+#include "coteach/io/input_file.hpp"
 #include "coteach/io/robot_yaml.hpp"
 #include "yaml_util.hpp"
 
@@ -40,7 +42,7 @@ bool same_names(const std::vector<TaskObject>& a, const std::vector<TaskObject>&
 }  // namespace
 
 Manifest load_manifest(const fs::path& path) {
-  const std::string text = read_text_file(path);
+  const std::string text = read_text_file(path, InputKind::kManifest);
   const Reader r(path.string());
   const Node root = r.parse(text);
   r.check_keys(root, {"robot", "demos"});
@@ -73,6 +75,13 @@ Manifest load_manifest(const fs::path& path) {
     for (const auto& [name, value] : entries) {
       if (name.empty()) r.fail(value, "object names must not be empty");
       const std::vector<double> p = r.numbers(value, 3);
+      for (std::size_t k = 0; k < 3; ++k) {
+        // The same bound as recorded values: distances to objects stay finite when squared.
+        if (!(std::abs(p[k]) <= kMaxCsvValue)) {
+          r.fail(r.at(value, k), "|position| must be at most " +
+                                     detail::format_double(kMaxCsvValue) + " m");
+        }
+      }
       demo.objects.push_back(TaskObject{name, Eigen::Vector3d(p[0], p[1], p[2])});
     }
     // The policy's subgoals are attached to objects by name, so every demo must be recorded
@@ -93,10 +102,9 @@ Dataset load_dataset(const fs::path& manifest_path) {
   const Manifest& m = dataset.manifest;
   const std::string source = manifest_path.string();
 
-  std::error_code ec;
-  if (!fs::is_regular_file(m.robot_path, ec)) {
+  if (const std::string why = not_a_regular_file(m.robot_path); !why.empty()) {
     throw InputError(source, m.robot_line, "robot",
-                     "robot description '" + m.robot_path.string() + "' does not exist");
+                     "robot description '" + excerpt(m.robot_path.string(), 256) + "' " + why);
   }
   dataset.robot = load_robot(m.robot_path);
 
@@ -104,9 +112,9 @@ Dataset load_dataset(const fs::path& manifest_path) {
 
   for (std::size_t i = 0; i < m.demos.size(); ++i) {
     const ManifestDemo& entry = m.demos[i];
-    if (!fs::is_regular_file(entry.file, ec)) {
+    if (const std::string why = not_a_regular_file(entry.file); !why.empty()) {
       throw InputError(source, entry.line, "demos[" + std::to_string(i) + "].file",
-                       "demonstration file '" + entry.file.string() + "' does not exist");
+                       "demonstration file '" + excerpt(entry.file.string(), 256) + "' " + why);
     }
     Demonstration demo = load_demo_csv(entry.file, dataset.robot);
     for (const std::string& name : dataset.object_names) {

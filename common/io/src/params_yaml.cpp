@@ -93,6 +93,7 @@ void write_params(std::string& out, const PolicyParams& q, int indent) {
   const GuidanceParams& g = q.guidance;
   out += i0 + "guidance:\n";
   out += i1 + "arrive_mahalanobis2: " + format_double(g.arrive_mahalanobis2) + "\n";
+  out += i1 + "stay_mahalanobis2: " + format_double(g.stay_mahalanobis2) + "\n";
   out += i1 + "approach_time: " + format_double(g.approach_time) + "\n";
   out += i1 + "min_speed_fraction: " + format_double(g.min_speed_fraction) + "\n";
   out += i1 + "min_hold: " + format_double(g.min_hold) + "\n";
@@ -138,10 +139,21 @@ PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
   pr.number(map, "error_probability", kProbability, p.error_probability);
   pr.number(map, "gate_mahalanobis2", kPositive, p.gate_mahalanobis2);
   if (const auto g = pr.node(map, "guidance")) {
-    keys(*g, {"arrive_mahalanobis2", "approach_time", "min_speed_fraction", "min_hold",
-              "reversal_window", "adopt_time", "reaction_prior"});
+    const std::initializer_list<std::string_view> listed = {
+        "arrive_mahalanobis2", "approach_time", "min_speed_fraction", "min_hold",
+        "reversal_window",     "adopt_time",    "reaction_prior"};
+    if (require_all) {
+      r.check_keys(*g, listed, {"stay_mahalanobis2"});
+    } else {
+      r.check_keys(*g, {}, {"arrive_mahalanobis2", "stay_mahalanobis2", "approach_time",
+                            "min_speed_fraction", "min_hold", "reversal_window", "adopt_time",
+                            "reaction_prior"});
+    }
     GuidanceParams& q = p.guidance;
     pr.number(*g, "arrive_mahalanobis2", kPositive, q.arrive_mahalanobis2);
+    // Added within schema coteach-policy/2: optional, so policies written before it still load
+    // (with the default).
+    ParamReader(r, false).number(*g, "stay_mahalanobis2", kPositive, q.stay_mahalanobis2);
     pr.number(*g, "approach_time", kNonNegative, q.approach_time);
     pr.number(*g, "min_speed_fraction", kUnitInterval, q.min_speed_fraction);
     pr.number(*g, "min_hold", kNonNegative, q.min_hold);
@@ -162,7 +174,7 @@ PolicyParams parse_policy_params(const std::string& yaml_text, const std::string
 }
 
 PolicyParams load_policy_params(const std::filesystem::path& path) {
-  return parse_policy_params(read_text_file(path), path.string());
+  return parse_policy_params(read_text_file(path, InputKind::kConfig), path.string());
 }
 
 std::string policy_params_to_yaml(const PolicyParams& params) {
@@ -184,6 +196,7 @@ void validate_policy_params(const PolicyParams& p, const std::string& source) {
   check(source, "gate_mahalanobis2", p.gate_mahalanobis2, detail::kPositive);
   const GuidanceParams& g = p.guidance;
   check(source, "guidance.arrive_mahalanobis2", g.arrive_mahalanobis2, detail::kPositive);
+  check(source, "guidance.stay_mahalanobis2", g.stay_mahalanobis2, detail::kPositive);
   check(source, "guidance.approach_time", g.approach_time, detail::kNonNegative);
   check(source, "guidance.min_speed_fraction", g.min_speed_fraction, detail::kUnitInterval);
   check(source, "guidance.min_hold", g.min_hold, detail::kNonNegative);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
@@ -115,7 +116,8 @@ std::string body_to_yaml(const InstructionPolicy& p) {
            primitive_to_string(e.primitive, p.dof) + "\", to: " + std::to_string(e.to) +
            ", count: " + std::to_string(e.count) +
            ", duration_mean: " + format_double(e.duration_mean) +
-           ", duration_max: " + format_double(e.duration_max) + "}\n";
+           ", duration_max: " + format_double(e.duration_max) +
+           ", arrival_offset: " + flow_vector(e.arrival_offset) + "}\n";
   }
   return out;
 }
@@ -241,17 +243,23 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-/// Finds the final "content_hash:" line and checks it against the text before it.
-void check_content_hash(const Reader& r, const std::string& text) {
-  std::size_t start = text.rfind("\n" + std::string(kHashKey));
-  if (start != std::string::npos) {
-    ++start;
-  } else if (text.compare(0, kHashKey.size(), kHashKey) == 0) {
-    start = 0;
-  } else {
+/// Where the final "content_hash:" line starts, if there is one.
+std::optional<std::size_t> hash_line_start(std::string_view text) {
+  const std::size_t at = text.rfind("\n" + std::string(kHashKey));
+  if (at != std::string_view::npos) return at + 1;
+  if (text.substr(0, kHashKey.size()) == kHashKey) return 0;
+  return std::nullopt;
+}
+
+/// Finds the final "content_hash:" line and checks it against the text before it; returns the
+/// hash.
+std::string check_content_hash(const Reader& r, const std::string& text) {
+  const std::optional<std::size_t> found = hash_line_start(text);
+  if (!found) {
     r.fail(0, "content_hash",
            "missing content_hash line: the file is truncated or was not written by coteach");
   }
+  const std::size_t start = *found;
   const int line =
       1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(start), '\n'));
   const std::size_t eol = text.find('\n', start);
@@ -268,6 +276,7 @@ void check_content_hash(const Reader& r, const std::string& text) {
            "written (recorded " +
                std::string(value) + ", computed " + expected + ")");
   }
+  return expected;
 }
 
 
@@ -296,8 +305,13 @@ void save_policy(const std::filesystem::path& path, const InstructionPolicy& pol
   write_file_atomic(path, text);
 }
 
+std::string policy_text_hash(std::string_view text) {
+  const std::optional<std::size_t> start = hash_line_start(text);
+  return policy_content_hash(std::string(text.substr(0, start.value_or(text.size()))));
+}
+
 InstructionPolicy parse_policy(const std::string& text, const std::string& source_name,
-                               const RobotModel* expected_robot) {
+                               const RobotModel* expected_robot, std::string* content_hash) {
   const Reader r(source_name);
   const Node root = r.parse(text);
   r.expect_map(root);
@@ -316,7 +330,8 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
   }
   // Then integrity, so that a damaged file is reported as damaged rather than by whatever
   // field the damage happened to hit.
-  check_content_hash(r, text);
+  const std::string text_hash = check_content_hash(r, text);
+  if (content_hash != nullptr) *content_hash = text_hash;
 
   r.check_keys(root, {"schema", "robot", "objects", "params", "training", "segmentation",
                       "subgoals", "primitives", "subgoal_counts", "subgoal_start_counts",
@@ -497,7 +512,10 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
   std::tuple<std::size_t, std::string, std::size_t> previous_key;
   for (std::size_t i = 0; i < e_count; ++i) {
     const Node item = r.at(edges, i);
-    r.check_keys(item, {"from", "primitive", "to", "count", "duration_mean", "duration_max"});
+    // `arrival_offset` was added within schema coteach-policy/2: without it, zero (the
+    // subgoal's mean).
+    r.check_keys(item, {"from", "primitive", "to", "count", "duration_mean", "duration_max"},
+                 {"arrival_offset"});
     SubgoalEdge e;
     for (auto [key, field] : {std::pair{"from", &e.from}, std::pair{"to", &e.to}}) {
       const Node n = r.get(item, key);
@@ -521,6 +539,12 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
     const Node longest = r.get(item, "duration_max");
     e.duration_max = read_range(r, longest, 0.0, false, kInf, true);
     if (e.duration_max < e.duration_mean) r.fail(longest, "must be at least duration_mean");
+    if (const auto offset = r.find(item, "arrival_offset")) {
+      e.arrival_offset = r.vector(*offset, 4);
+      if (!(e.arrival_offset.cwiseAbs().maxCoeff() <= 100.0)) {
+        r.fail(*offset, "must be within 100 (m, rad) of the subgoal's mean");
+      }
+    }
     std::tuple<std::size_t, std::string, std::size_t> key{e.from, text_code, e.to};
     if (i > 0 && !(previous_key < key)) {
       r.fail(item, "edges must be sorted by (from, primitive, to) without duplicates");
@@ -532,7 +556,7 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
 }
 
 InstructionPolicy load_policy(const std::filesystem::path& path, const RobotModel* expected_robot) {
-  return parse_policy(read_text_file(path), path.string(), expected_robot);
+  return parse_policy(read_text_file(path, InputKind::kPolicy), path.string(), expected_robot);
 }
 
 }  // namespace coteach::io

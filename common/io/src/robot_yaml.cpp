@@ -42,8 +42,22 @@ std::string text_without_control(const Reader& r, const Node& n) {
   return s;
 }
 
-Eigen::Vector3d vector3(const Reader& r, const Node& n) {
+// Bounds that keep every derived quantity (kinematics, velocity statistics, simulation steps)
+// finite and every simulation bounded in time (docs/formats.md).
+constexpr double kMaxLength = 1e3;         // [m] origins and the tool point
+constexpr double kMaxAngle = 1e6;          // [rad] joint limits
+constexpr double kMaxVelocity = 1e3;       // [rad/s]
+constexpr double kMinSampleRate = 0.1;     // [Hz]
+constexpr double kMaxSampleRate = 1000.0;  // [Hz]
+
+Eigen::Vector3d vector3(const Reader& r, const Node& n, double bound) {
   const std::vector<double> v = r.numbers(n, 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!(std::abs(v[i]) <= bound)) {
+      r.fail(r.at(n, i), "|value| must be at most " + detail::format_double(bound) + " m, found " +
+                             detail::format_double(v[i]));
+    }
+  }
   return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
@@ -54,6 +68,12 @@ JointSpec parse_joint(const Reader& r, const Node& n) {
 
   const Node limits = r.get(n, "limits");
   const std::vector<double> lim = r.numbers(limits, 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (!(std::abs(lim[i]) <= kMaxAngle)) {
+      r.fail(r.at(limits, i), "|limit| must be at most " + detail::format_double(kMaxAngle) +
+                                  " rad, found " + detail::format_double(lim[i]));
+    }
+  }
   if (!(lim[0] < lim[1])) {
     r.fail(limits, "minimum " + detail::format_double(lim[0]) + " must be less than maximum " +
                        detail::format_double(lim[1]));
@@ -64,9 +84,13 @@ JointSpec parse_joint(const Reader& r, const Node& n) {
   const Node vmax = r.get(n, "max_velocity");
   joint.max_velocity = r.number(vmax);
   if (!(joint.max_velocity > 0.0)) r.fail(vmax, "must be greater than 0");
+  if (!(joint.max_velocity <= kMaxVelocity)) {
+    r.fail(vmax, "must be at most " + detail::format_double(kMaxVelocity) + " rad/s, found " +
+                     detail::format_double(joint.max_velocity));
+  }
 
   const Node axis = r.get(n, "axis");
-  Eigen::Vector3d a = vector3(r, axis);
+  Eigen::Vector3d a = vector3(r, axis, kMaxLength);
   const double norm = a.norm();
   if (!(norm > 1e-9)) r.fail(axis, "must be a non-zero vector");
   // Only normalise when needed, so that writing and re-reading an already unit axis keeps it
@@ -74,7 +98,7 @@ JointSpec parse_joint(const Reader& r, const Node& n) {
   if (std::abs(a.squaredNorm() - 1.0) > 1e-12) a /= norm;
   joint.axis = a;
 
-  joint.origin = vector3(r, r.get(n, "origin"));
+  joint.origin = vector3(r, r.get(n, "origin"), kMaxLength);
 
   const Node actions = r.get(n, "actions");
   r.check_keys(actions, {"positive", "negative"});
@@ -139,6 +163,11 @@ RobotModel parse_robot(const std::string& yaml_text, const std::string& source_n
   const Node rate = r.get(root, "sample_rate");
   robot.sample_rate = r.number(rate);
   if (!(robot.sample_rate > 0.0)) r.fail(rate, "must be greater than 0");
+  if (!(robot.sample_rate >= kMinSampleRate && robot.sample_rate <= kMaxSampleRate)) {
+    r.fail(rate, "must be in [" + detail::format_double(kMinSampleRate) + ", " +
+                     detail::format_double(kMaxSampleRate) + "] Hz, found " +
+                     detail::format_double(robot.sample_rate));
+  }
 
   const Node joints = r.get(root, "joints");
   const std::size_t dof = r.size(joints);
@@ -156,7 +185,7 @@ RobotModel parse_robot(const std::string& yaml_text, const std::string& source_n
     robot.joints.push_back(std::move(joint));
   }
 
-  robot.tool = vector3(r, r.get(root, "tool"));
+  robot.tool = vector3(r, r.get(root, "tool"), kMaxLength);
 
   const Node patterns = r.get(root, "control_patterns");
   const auto entries = r.entries(patterns);
@@ -171,7 +200,7 @@ RobotModel parse_robot(const std::string& yaml_text, const std::string& source_n
 }
 
 RobotModel load_robot(const std::filesystem::path& path) {
-  return parse_robot(read_text_file(path), path.string());
+  return parse_robot(read_text_file(path, InputKind::kRobot), path.string());
 }
 
 std::string robot_to_yaml(const RobotModel& robot) {

@@ -1,19 +1,9 @@
 #include "coteach/io/text_file.hpp"
 
-#include <fstream>
-#include <sstream>
-
-#include "coteach/io/error.hpp"
-
 namespace coteach::io {
 
-std::string read_text_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), 0, "", "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(path.string(), 0, "", "cannot read file");
-  return ss.str();
+std::string read_text_file(const std::filesystem::path& path, InputKind kind) {
+  return read_input_file(path, kind);
 }
 
 std::optional<std::filesystem::file_time_type> last_modified(const std::filesystem::path& path) {

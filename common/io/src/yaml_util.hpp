@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "coteach/io/error.hpp"
+#include "coteach/io/input_file.hpp"
 
 namespace coteach::io::detail {
 
@@ -201,6 +202,7 @@ class Reader {
   /// Parses one YAML document; syntax errors become InputError with their line.
   Node parse(const std::string& text) const {
     YAML::Node doc;
+    check_yaml_shape(text, source_);
     try {
       doc = YAML::Load(text);
     } catch (const YAML::Exception& e) {
@@ -300,9 +302,11 @@ class Reader {
     if (!n.node.IsScalar()) fail(n, std::string("expected a number, found ") + type_name(n.node));
     double v = 0.0;
     if (!parse_double(n.node.Scalar(), v)) {
-      fail(n, "expected a number, found '" + n.node.Scalar() + "'");
+      fail(n, "expected a number, found '" + excerpt(n.node.Scalar()) + "'");
     }
-    if (!std::isfinite(v)) fail(n, "must be a finite number, found '" + n.node.Scalar() + "'");
+    if (!std::isfinite(v)) {
+      fail(n, "must be a finite number, found '" + excerpt(n.node.Scalar()) + "'");
+    }
     return v;
   }
 
@@ -312,7 +316,7 @@ class Reader {
     }
     std::int64_t v = 0;
     if (!parse_int(n.node.Scalar(), v)) {
-      fail(n, "expected an integer, found '" + n.node.Scalar() + "'");
+      fail(n, "expected an integer, found '" + excerpt(n.node.Scalar()) + "'");
     }
     return v;
   }

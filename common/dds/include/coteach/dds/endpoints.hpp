@@ -169,18 +169,6 @@ class Reader {
     return pop_locked();
   }
 
-  /// Waits until `count` samples were taken in total or timeout; returns what arrived.
-  std::vector<Message> take_n(std::size_t count, std::chrono::milliseconds timeout) {
-    std::vector<Message> out;
-    const auto until = Clock::now() + timeout;
-    while (out.size() < count) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
-      if (left.count() <= 0) break;
-      if (auto m = take(left)) out.push_back(std::move(*m));
-    }
-    return out;
-  }
-
   /// The last sample of an instance whose requested deadline was missed (so the caller knows
   /// its key); a default Message if the instance never delivered data.
   std::optional<Message> take_deadline_missed() {

@@ -17,4 +17,8 @@ inline constexpr const char* kSegmentationModel =
     "rt/coteach/segmentation/model";                                         // SegmentationModel
 inline constexpr const char* kSegments = "rt/coteach/segmentation/segments";  // DemoSegments
 
+// Instance limits both ends of a topic must agree on (the latest_* recipes' max_instances).
+inline constexpr int kMaxDatasets = 256;        // kDataset, kSegmentationModel: one per dataset
+inline constexpr int kMaxDemoInstances = 8192;  // kSegments: one per (dataset, demo)
+
 }  // namespace coteach::dds::topics

@@ -9,6 +9,14 @@
 
 namespace coteach::io {
 
+/// Bounds on recorded values, so that every sum and square the model takes stays finite and a
+/// value that would break it is named at its row (docs/formats.md): |time| [s], every other
+/// column (positions [rad], velocities [rad/s], pose [m, rad]) and the velocities computed from
+/// positions, and the shortest time step [s].
+inline constexpr double kMaxCsvTime = 1e10;
+inline constexpr double kMaxCsvValue = 1e6;
+inline constexpr double kMinCsvTimeStep = 1e-6;
+
 /// Reads a demonstration; name = file stem, objects empty (the manifest supplies them).
 /// Missing velocity columns are computed by central differences, missing pose columns by forward
 /// kinematics. Throws InputError naming file, line and column.

@@ -4,6 +4,7 @@
 // corruption by its bytes alone.
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "coteach/core/policy.hpp"
 #include "coteach/core/robot.hpp"
@@ -22,14 +23,21 @@ void save_policy(const std::filesystem::path& path, const InstructionPolicy& pol
 
 /// Parses and validates everything (schema, keys, shapes, numbers, probabilities, content hash).
 /// With expected_robot, also requires the policy to have been trained for that robot (joint
-/// count and robot_hash). Throws InputError naming source, line and field.
+/// count and robot_hash). Throws InputError naming source, line and field. With content_hash,
+/// also returns the text's content hash (checked against its content_hash line).
 InstructionPolicy parse_policy(const std::string& text, const std::string& source_name,
-                               const RobotModel* expected_robot);
+                               const RobotModel* expected_robot,
+                               std::string* content_hash = nullptr);
 
 InstructionPolicy load_policy(const std::filesystem::path& path,
                               const RobotModel* expected_robot = nullptr);
 
 /// sha256_hex of the policy text up to (excluding) its content_hash line.
 std::string policy_content_hash(const std::string& yaml_text_without_hash_line);
+
+/// The content hash of a complete policy text: policy_content_hash of everything before its
+/// final content_hash line (of the whole text when it has none). The one place that finds that
+/// line; it does not check the recorded value (parse_policy does).
+std::string policy_text_hash(std::string_view text);
 
 }  // namespace coteach::io

@@ -4,6 +4,19 @@ project(coteach VERSION 0.1.0 LANGUAGES CXX)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
+# Coverage build type (tests/coverage/run.sh, docs/testing.md): gcov instrumentation; -O1 keeps
+# the simulation-heavy tests fast while line attribution stays usable.
+# project() leaves an empty cache entry for a custom build type: fill it unless set.
+if(NOT CMAKE_CXX_FLAGS_COVERAGE)
+  set(CMAKE_CXX_FLAGS_COVERAGE "-O1 -g --coverage -fprofile-update=atomic" CACHE STRING
+    "C++ flags of the Coverage build type" FORCE)
+endif()
+foreach(kind EXE SHARED)
+  if(NOT CMAKE_${kind}_LINKER_FLAGS_COVERAGE)
+    set(CMAKE_${kind}_LINKER_FLAGS_COVERAGE "--coverage" CACHE STRING
+      "Linker flags of the Coverage build type" FORCE)
+  endif()
+endforeach()
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

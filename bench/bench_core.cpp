@@ -1,6 +1,6 @@
 // Core pipeline benchmarks (docs/performance.md): segmentation of N 4-D samples in memory and
 // end to end from CSV (the paper's table: N = 6690 / 14033 / 23341, plus 1,000,000), training,
-// and one inference query.
+// the default simulated dataset, and one inference query.
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -103,6 +103,20 @@ void BM_TrainPolicy(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_TrainPolicy)->Arg(23341)->Arg(1000000)->Unit(benchmark::kMillisecond);
+
+// The default simulated dataset (6 scripted truck-loading demos x 5 cycles at 25 Hz): what
+// `coteach simulate` and the study's policy training start from. Target < 1 s.
+void BM_SimulateTruckLoading(benchmark::State& state) {
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    const sim::SimulatedDataset ds = sim::simulate_truck_loading(robot(), sim::SimOptions{});
+    samples = 0;
+    for (const auto& d : ds.demos) samples += d.demo.size();
+    benchmark::DoNotOptimize(samples);
+  }
+  state.counters["samples"] = static_cast<double>(samples);
+}
+BENCHMARK(BM_SimulateTruckLoading)->Unit(benchmark::kMillisecond);
 
 // One Instructor::step on a recorded sample stream (cycled), with the trained default policy.
 void BM_InferenceQuery(benchmark::State& state) {

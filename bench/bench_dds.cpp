@@ -472,7 +472,7 @@ msg::PolicyModel policy_message(const Workload& w, std::uint64_t version) {
   m.robot_name(w.robot.name);
   m.version(version);
   m.content_hash(
-      io::policy_content_hash(w.policy_text.substr(0, w.policy_text.rfind("content_hash:"))));
+      io::policy_text_hash(w.policy_text));
   m.stamp(0.0);
   m.producer("bench_dds");
   m.text(w.policy_text);
@@ -517,13 +517,7 @@ Workload make_workload(const fs::path& robot_file) {
 
   const InstructionPolicy parsed = io::parse_policy(w.policy_text, "bench", &w.robot);
   Instructor instructor(parsed, w.robot, "iso");
-  std::vector<TaskObject> objects;
-  for (const auto& name : parsed.object_names) {
-    for (const auto& o : w.demo.objects) {
-      if (o.name == name) objects.push_back(o);
-    }
-  }
-  instructor.reset(objects);
+  instructor.reset(objects_in_policy_order(parsed, w.demo.objects).value());
   const std::size_t keep = w.demo.size() / 2;
   for (std::size_t i = 0; i <= keep; ++i) {
     const Eigen::VectorXd v = w.demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
@@ -995,7 +989,7 @@ void memory_phase(Env& env, const ServiceExes& exe, const fs::path& robot_file) 
       {"sim", exe.sim, robot + "cycles: 5\nloop: true\nwait_for_readers: 1\n",
        "replaying 5 cycles at 25 Hz"},
       {"display", exe.display,
-       "snapshot_file: " + (dir / "display.json").string() + "\nsnapshot_period_ms: 200\n",
+       robot + "snapshot_file: " + (dir / "display.json").string() + "\nsnapshot_period_ms: 200\n",
        "snapshot every 200 ms"},
       {"ingest", exe.ingest, "dataset_dir: " + (dir / "data").string() + "\n",
        "owns and publishes a 6-demo dataset"},

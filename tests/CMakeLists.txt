@@ -24,8 +24,37 @@ foreach(script IN LISTS cli_tests)
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:coteach> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${name} PROPERTIES LABELS cli TIMEOUT 300)
 endforeach()
+# Hostile-input corpus (tests/hostile/run_hostile.py): every kind of bad input, generated at run
+# time, against the real binaries under a wall-clock and a memory bound.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME cli.hostile_input
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hostile/run_hostile.py cli
+          $<TARGET_FILE:coteach> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.hostile_input PROPERTIES LABELS cli TIMEOUT 120
+  ENVIRONMENT_MODIFICATION "COTEACH_INPUT_LIMITS=unset:")
+# The services' --config: every bad configuration exits 2 before any DDS participant exists.
+add_test(NAME dds.hostile_configs
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hostile/run_hostile.py services
+          ${PROJECT_BINARY_DIR}/services ${PROJECT_SOURCE_DIR})
+set_tests_properties(dds.hostile_configs PROPERTIES LABELS dds TIMEOUT 120
+  ENVIRONMENT_MODIFICATION "COTEACH_INPUT_LIMITS=unset:;ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
+
+# Hostile wire input (tests/dds/test_wire_hostile.cpp): the policy server, ingest and display
+# as processes on loopback, fed malformed samples; each must keep serving. Runs with the other
+# DDS tests, in their run directory.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(WIRE_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_executable(test_wire_hostile ${CMAKE_CURRENT_SOURCE_DIR}/dds/test_wire_hostile.cpp)
+target_link_libraries(test_wire_hostile PRIVATE coteach_app coteach_sim nlohmann_json::nlohmann_json
+  PkgConfig::WIRE_HTTPLIB GTest::gtest_main)
+coteach_uses_service_binaries(test_wire_hostile)
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/tests/dds/run)
+gtest_discover_tests(test_wire_hostile WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/tests/dds/run
+  DISCOVERY_TIMEOUT 30 PROPERTIES LABELS dds TIMEOUT 120
+  ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
+
 foreach(t IN ITEMS test_study_stats test_study_metrics test_study_run test_study_live
-    test_study_rehearsal)
+    test_study_rehearsal test_sim_operators)
   if(TARGET ${t})
     target_link_libraries(${t} PRIVATE coteach_study)
   endif()
@@ -33,3 +62,15 @@ endforeach()
 
 # Operator display tier: view unit tests, simulator joystick bench, browser tests.
 add_subdirectory(browser)
+
+# Mutation check (docs/testing.md): a small fixed subset of tests/mutation/mutants.txt, each
+# built in a scratch copy of the core under the build tree (unoptimised: it compiles fastest) and
+# run against the rule tests (tests/unit/test_core_rules_*.cpp); every one must be killed. The
+# whole list runs on demand: tests/mutation/run.sh.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME mutation.core_subset
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mutation/mutate.py --scope core
+          --opt=-O0 --core-tests test_core_rules_* --scratch ${CMAKE_BINARY_DIR}/mutation-subset
+          --min-score 100
+          --only eta-log-odds-inverted,merge-length-tie-reversed,erroneous-rule-disabled,hysteresis-sign-flipped,top3-scored-as-top2)
+set_tests_properties(mutation.core_subset PROPERTIES LABELS mutation TIMEOUT 900 PROCESSORS 2)

@@ -4,7 +4,8 @@ add_library(coteach_app STATIC
   src/application.cpp
   src/config.cpp
   src/status.cpp
-  src/model_store.cpp
+  src/service_loop.cpp
+  src/policy_store.cpp
   src/demo_stream.cpp
   src/wire.cpp
 )

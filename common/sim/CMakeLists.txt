@@ -14,6 +14,7 @@ add_library(coteach_sim STATIC
   src/backhoe_robot.cpp
   src/backhoe_expert.cpp
   src/world.cpp
+  src/operators.cpp
 )
 target_include_directories(coteach_sim PUBLIC include)
 target_link_libraries(coteach_sim PUBLIC coteach_core coteach_io)

@@ -1,4 +1,4 @@
-# coteach-trainer: segments of announced datasets -> policy versions (model store +
+# coteach-trainer: segments of announced datasets -> policy versions (policy store +
 # rt/coteach/policy/model).
 name: trainer
 log_level: info

@@ -15,6 +15,7 @@
 #include "coteach/core/inference.hpp"
 #include "coteach/io/atomic_file.hpp"
 #include "coteach/io/error.hpp"
+#include "coteach/io/input_file.hpp"
 #include "coteach/io/labels_csv.hpp"
 #include "coteach/io/manifest.hpp"
 #include "coteach/io/params_yaml.hpp"
@@ -40,20 +41,13 @@ std::string num(double v, int digits = 9) {
 /// The dataset's objects in the policy's order (matched by name), or an error naming the manifest.
 std::vector<TaskObject> objects_for_policy(const io::Dataset& ds, std::size_t demo,
                                            const InstructionPolicy& policy) {
-  std::vector<TaskObject> out;
-  for (const auto& name : policy.object_names) {
-    bool found = false;
-    for (const auto& o : ds.demos[demo].objects) {
-      if (o.name == name) {
-        out.push_back(o);
-        found = true;
-      }
-    }
-    if (!found) {
-      throw io::InputError(ds.manifest.path.string(), ds.manifest.demos[demo].line,
-                           "demos[" + std::to_string(demo) + "].objects",
-                           "the policy needs object '" + name + "', which this demo does not name");
-    }
+  std::string missing;
+  std::optional<std::vector<TaskObject>> out =
+      objects_in_policy_order(policy, ds.demos[demo].objects, &missing);
+  if (!out) {
+    throw io::InputError(ds.manifest.path.string(), ds.manifest.demos[demo].line,
+                         "demos[" + std::to_string(demo) + "].objects",
+                         "the policy needs object '" + missing + "', which this demo does not name");
   }
   if (ds.demos[demo].objects.size() != policy.object_names.size()) {
     throw io::InputError(ds.manifest.path.string(), ds.manifest.demos[demo].line,
@@ -62,7 +56,7 @@ std::vector<TaskObject> objects_for_policy(const io::Dataset& ds, std::size_t de
                              " objects, the policy knows " +
                              std::to_string(policy.object_names.size()));
   }
-  return out;
+  return std::move(*out);
 }
 
 ordered_json vec_json(const Eigen::VectorXd& v) {
@@ -74,6 +68,24 @@ ordered_json vec_json(const Eigen::VectorXd& v) {
 /// Writes a simulated dataset with its robot description beside it and reports what was written.
 void write_simulated(const fs::path& out, const sim::SimulatedDataset& ds,
                      const std::string& robot_text) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
+    throw io::InputError("command line", 0, "--out",
+                         "'" + io::excerpt(out.string(), 256) + "' exists and is not a directory");
+  }
+  // None of the files about to be written may be an input of this run (e.g. --robot DIR/robot.yaml
+  // is fine to re-read, but not to be replaced by another robot's text).
+  for (const char* name : {"robot.yaml", "manifest.yaml", "ground_truth.yaml"}) {
+    if (std::string(name) == "robot.yaml" && fs::exists(out / name, ec) &&
+        io::read_text_file(out / name, io::InputKind::kRobot) == robot_text) {
+      continue;  // rewritten with the same bytes: nothing is lost
+    }
+    io::refuse_overwriting_input(out / name, "--out");
+  }
+  for (const auto& d : ds.demos) {
+    io::refuse_overwriting_input(out / (d.demo.name + ".csv"), "--out");
+    io::refuse_overwriting_input(out / (d.demo.name + ".labels.csv"), "--out");
+  }
   fs::create_directories(out);
   io::write_file_atomic(out / "robot.yaml", robot_text);
   sim::write_dataset(out, ds, "robot.yaml");
@@ -108,7 +120,7 @@ int simulate_world(const SimulateArgs& args, const sim::SimOptions& opts) {
   std::string robot_text = io::robot_to_yaml(world->robot);
   const fs::path shipped = config_dir() / "robots" / (world->name + ".yaml");
   if (fs::exists(shipped) && io::robot_to_yaml(io::load_robot(shipped)) == robot_text) {
-    robot_text = io::read_text_file(shipped);
+    robot_text = io::read_text_file(shipped, io::InputKind::kRobot);
   }
   write_simulated(args.out, ds, robot_text);
   return 0;
@@ -127,6 +139,11 @@ fs::path config_dir() {
   return COTEACH_DEFAULT_CONFIG_DIR;
 }
 
+void write_output(const fs::path& path, std::string_view content, const std::string& option) {
+  io::refuse_overwriting_input(path, option);
+  io::write_file_atomic(path, content);
+}
+
 PolicyParams resolve_params(const ParamOverrides& o) {
   PolicyParams p = o.config ? io::load_policy_params(*o.config) : PolicyParams{};
   if (o.eta) p.segmentation.eta = *o.eta;
@@ -134,7 +151,19 @@ PolicyParams resolve_params(const ParamOverrides& o) {
   if (o.lambda) p.dpmirl.lambda = *o.lambda;
   if (o.pitch_weight) p.dpmirl.pitch_weight = *o.pitch_weight;
   if (o.smoothing) p.smoothing = *o.smoothing;
-  io::validate_policy_params(p, "command line");
+  try {
+    io::validate_policy_params(p, "command line");
+  } catch (const io::InputError& e) {
+    // Name the flag that set the value (the file's values were checked when it was read).
+    static const std::pair<const char*, const char*> kFlags[] = {
+        {"segmentation.eta", "--eta"},           {"segmentation.min_duration", "--min-duration"},
+        {"dpmirl.lambda", "--lambda"},           {"dpmirl.pitch_weight", "--pitch-weight"},
+        {"smoothing", "--smoothing"}};
+    for (const auto& [field, flag] : kFlags) {
+      if (e.field() == field) throw io::InputError("command line", 0, flag, e.message());
+    }
+    throw;
+  }
   return p;
 }
 
@@ -155,13 +184,14 @@ int simulate(const SimulateArgs& args) {
                                        ? sim::simulate_truck_loading(robot, opts)
                                        : sim::simulate_generic(robot, opts);
   // The dataset carries its own copy of the robot description: it stays valid when moved.
-  write_simulated(args.out, ds, io::read_text_file(robot_path));
+  write_simulated(args.out, ds, io::read_text_file(robot_path, io::InputKind::kRobot));
   return 0;
 }
 
 int segment(const fs::path& manifest, const fs::path& out, const ParamOverrides& o) {
   const PolicyParams params = resolve_params(o);
   const io::Dataset ds = io::load_dataset(manifest);
+  io::refuse_overwriting_input(out, "--out");
   const SegmentationModel model = fit_segmentation(ds.robot, ds.demos, params.segmentation);
   std::string csv = "demo,start,end,primitive,ee.x,ee.y,ee.z,ee.pitch\n";
   std::map<std::string, std::size_t> vocab;
@@ -176,7 +206,7 @@ int segment(const fs::path& manifest, const fs::path& out, const ParamOverrides&
       csv += "\n";
     }
   }
-  io::write_file_atomic(out, csv);
+  write_output(out, csv, "--out");
   std::cout << count << " segments, " << vocab.size() << " distinct primitives -> " << out.string()
             << "\n";
   return 0;
@@ -185,9 +215,11 @@ int segment(const fs::path& manifest, const fs::path& out, const ParamOverrides&
 int train(const fs::path& manifest, const fs::path& out, const ParamOverrides& o) {
   const PolicyParams params = resolve_params(o);
   const io::Dataset ds = io::load_dataset(manifest);
+  io::refuse_overwriting_input(out, "--out");
   spdlog::info("training on {} demonstrations", ds.demos.size());
   InstructionPolicy policy = train_policy(ds.robot, ds.demos, params);
   policy.robot_hash = io::robot_hash(ds.robot);
+  io::refuse_overwriting_input(out, "--out");
   io::save_policy(out, policy);
   std::map<std::string, std::size_t> per_object;
   for (const auto& g : policy.subgoals) ++per_object[policy.object_names[g.object]];
@@ -208,6 +240,12 @@ int instruct(const fs::path& policy_path, const fs::path& manifest, const std::s
              const std::optional<fs::path>& out) {
   const io::Dataset ds = io::load_dataset(manifest);
   const InstructionPolicy policy = io::load_policy(policy_path, &ds.robot);
+  if (out) io::refuse_overwriting_input(*out, "--out");
+  if (!ds.robot.find_pattern(pattern)) {
+    throw io::InputError("command line", 0, "--pattern",
+                         "robot '" + ds.robot.name + "' has no control pattern '" +
+                             io::excerpt(pattern) + "'");
+  }
   Instructor instructor(policy, ds.robot, pattern);
   const std::size_t dof = ds.robot.dof();
   std::string lines;
@@ -241,7 +279,7 @@ int instruct(const fs::path& policy_path, const fs::path& manifest, const std::s
     }
   }
   if (out) {
-    io::write_file_atomic(*out, lines);
+    write_output(*out, lines, "--out");
     std::cout << samples << " samples of " << ds.demos.size() << " demos answered: " << changes
               << " instruction changes, " << errors << " erroneous actions flagged -> "
               << out->string() << "\n";
@@ -282,9 +320,9 @@ int evaluate(const fs::path& policy_path, const fs::path& manifest, bool json) {
 }
 
 int inspect(const fs::path& policy_path, bool json) {
-  const std::string text = io::read_text_file(policy_path);
-  const InstructionPolicy p = io::parse_policy(text, policy_path.string(), nullptr);
-  const std::string hash = io::policy_content_hash(text.substr(0, text.rfind("content_hash:")));
+  const std::string text = io::read_text_file(policy_path, io::InputKind::kPolicy);
+  std::string hash;
+  const InstructionPolicy p = io::parse_policy(text, policy_path.string(), nullptr, &hash);
   const std::size_t dof = p.dof;
   ordered_json j;
   j["robot"] = {{"name", p.robot_name}, {"hash", p.robot_hash}, {"dof", dof}};
@@ -368,19 +406,36 @@ int calibrate(const CalibrateArgs& args) {
     labels.push_back(io::load_labels_csv(lab, ds.robot.dof(), ds.demos[d].time));
   }
   std::vector<double> etas = args.eta_grid, durations = args.duration_grid;
+  // Default grid: eta 0.01, 0.02, 0.05 ... 0.95 by 0.05, 0.98, 0.99 (so that a best value near
+  // either end of (0, 1) is seen as such, not clipped at 0.05 / 0.95); minimum duration 0 ...
+  // 0.6 s by 0.04 s.
   if (etas.empty()) {
+    etas = {0.01, 0.02};
     for (int i = 1; i <= 19; ++i) etas.push_back(i / 20.0);
+    etas.push_back(0.98);
+    etas.push_back(0.99);
   }
   if (durations.empty()) {
-    for (int i = 0; i <= 10; ++i) durations.push_back(i / 25.0);
+    for (int i = 0; i <= 15; ++i) durations.push_back(i / 25.0);
   }
+  if (etas.size() > kMaxGridValues) {
+    throw io::InputError("command line", 0, "--eta-grid",
+                         std::to_string(etas.size()) + " values; at most " +
+                             std::to_string(kMaxGridValues));
+  }
+  if (durations.size() > kMaxGridValues) {
+    throw io::InputError("command line", 0, "--duration-grid",
+                         std::to_string(durations.size()) + " values; at most " +
+                             std::to_string(kMaxGridValues));
+  }
+  if (args.out) io::refuse_overwriting_input(*args.out, "--out");
   spdlog::info("calibrating on {} labelled demos: {} eta x {} durations", ds.demos.size(),
                etas.size(), durations.size());
   const CalibrationResult r = calibrate_segmentation(ds.robot, ds.demos, labels, params.segmentation,
                                                      etas, durations, args.tolerance);
   params.segmentation.eta = r.best.eta;
   params.segmentation.min_duration = r.best.min_duration;
-  if (args.out) io::write_file_atomic(*args.out, io::policy_params_to_yaml(params));
+  if (args.out) write_output(*args.out, io::policy_params_to_yaml(params), "--out");
   if (args.json) {
     ordered_json j;
     j["eta"] = r.best.eta;

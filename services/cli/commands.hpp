@@ -5,11 +5,24 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "coteach/core/policy.hpp"
 
 namespace coteach::cli {
+
+// Bounds on counts from the command line, so that a typo cannot run for hours (docs/cli.md).
+inline constexpr long kMaxSimulatedDemos = 1000;
+inline constexpr long kMaxSimulatedCycles = 100;
+inline constexpr double kMaxCalibrationDuration = 10.0;  ///< [s] largest --duration-grid value
+inline constexpr std::size_t kMaxGridValues = 100;       ///< values per calibration grid
+
+/// Writes an output file atomically (a character device or FIFO is written to in place), after
+/// refusing a path that is one of the run's own inputs (io::refuse_overwriting_input: exit 2
+/// naming the option).
+void write_output(const std::filesystem::path& path, std::string_view content,
+                  const std::string& option);
 
 struct SimulateArgs {
   std::size_t demos = 6;

@@ -2,8 +2,14 @@
 // `coteach rehearse`: a pure follower works the simulated plant on the instructions alone
 // (docs/cli.md, docs/study.md "Rehearsal").
 #include <CLI/CLI.hpp>
-#include <string>
+#include <nlohmann/json.hpp>
 
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coteach/core/demonstration.hpp"
+#include "coteach/sim/world.hpp"
 #include "coteach/study/rehearsal.hpp"
 
 namespace coteach::cli {
@@ -15,6 +21,14 @@ class RehearseCommand {
   int run();
 
  private:
+  /// The world named by --world, or the excavator world of --robot (owned by own).
+  const sim::World& resolve_world(std::unique_ptr<sim::World>& own) const;
+  /// The demonstrations whose mean cycle is the reference, and their description.
+  std::vector<Demonstration> reference_demos(const sim::World& world,
+                                             std::string& reference) const;
+  nlohmann::ordered_json result_json(const study::RehearsalResult& r, const std::string& world,
+                                     const std::string& reference) const;
+
   CLI::App* cmd_ = nullptr;
   std::string policy_;
   std::string robot_;

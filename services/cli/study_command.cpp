@@ -12,8 +12,10 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "validators.hpp"
 #include "coteach/io/atomic_file.hpp"
 #include "coteach/io/error.hpp"
+#include "coteach/io/input_file.hpp"
 #include "coteach/io/policy_yaml.hpp"
 #include "coteach/io/robot_yaml.hpp"
 #include "coteach/study/report.hpp"
@@ -73,19 +75,25 @@ StudyCommand::StudyCommand(CLI::App& app) {
                             "bars (docs/study.md)");
   cmd_->add_option("--participants", participants_, "simulated participants")
       ->capture_default_str()
-      ->check(CLI::Range(std::size_t{3}, std::size_t{1000000}));
+      ->check(cli::count_in(3, 10000));
   cmd_->add_option("--seed", seed_, "seed of assignment, novices and configurations")
-      ->capture_default_str();
-  cmd_->add_option("--out", out_, "output directory (created if missing)")->required();
+      ->capture_default_str()
+      ->check(cli::unsigned_integer());
+  cmd_->add_option("--out", out_, "output directory (created if missing)")->required()
+      ->check(cli::non_empty());
   cmd_->add_option("--config", config_,
                    "study configuration (default: built-in defaults, "
-                   "identical to config/study.yaml)");
-  cmd_->add_option("--policy", policy_, "use this policy instead of training one in process");
-  cmd_->add_option("--robot", robot_, "robot description (default: config/robots/excavator.yaml)");
+                   "identical to config/study.yaml)")
+      ->check(cli::regular_file());
+  cmd_->add_option("--policy", policy_, "use this policy instead of training one in process")
+      ->check(cli::regular_file());
+  cmd_->add_option("--robot", robot_, "robot description (default: config/robots/excavator.yaml)")
+      ->check(cli::regular_file());
   cmd_->add_option("--cycles", cycles_, "training cycles per participant (overrides the config)")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{1000}));
+      ->check(cli::count_in(1, 100));
   cmd_->add_option("--retention-cycles", retention_cycles_,
-                   "cycles of the unguided retention session, 0 = none (overrides the config)");
+                   "cycles of the unguided retention session, 0 = none (overrides the config)")
+      ->check(cli::count_in(0, 100));
 }
 
 bool StudyCommand::selected() const { return cmd_->parsed(); }
@@ -133,6 +141,10 @@ int StudyCommand::run() {
   const auto analysis = study::analyze(result);
 
   const fs::path dir(out_);
+  for (const char* name : {"participants.csv", "cycles.csv", "report.md", "boxplots.png",
+                           "boxplots.gp", "retention_boxplots.png", "retention_boxplots.gp"}) {
+    io::refuse_overwriting_input(dir / name, "--out");
+  }
   fs::create_directories(dir);
   io::write_file_atomic(dir / "participants.csv", study::participants_csv(result));
   io::write_file_atomic(dir / "cycles.csv", study::cycles_csv(result));

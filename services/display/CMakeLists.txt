@@ -21,9 +21,9 @@ add_custom_command(
   VERBATIM)
 
 add_library(coteach_display STATIC display_model.cpp display_view.cpp display_http.cpp
-  display_node.cpp ${display_web_cpp})
+  display_config.cpp display_node.cpp ${display_web_cpp})
 target_include_directories(coteach_display PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(coteach_display PUBLIC coteach_app coteach_dds coteach_io coteach_sim
+target_link_libraries(coteach_display PUBLIC coteach_app coteach_dds coteach_io
   nlohmann_json::nlohmann_json PRIVATE PkgConfig::HTTPLIB)
 
 add_executable(coteach-display main.cpp)

@@ -5,6 +5,7 @@
 
 #include <stdexcept>
 
+#include "display_model.hpp"
 #include "web_assets.hpp"
 
 namespace coteach::display {
@@ -69,7 +70,7 @@ void no_store(httplib::Response& res) { res.set_header("Cache-Control", "no-stor
 void json_error(httplib::Response& res, int status, const std::string& message) {
   res.status = status;
   no_store(res);
-  res.set_content(nlohmann::json{{"error", message}}.dump(), "application/json");
+  res.set_content(json_text(nlohmann::ordered_json{{"error", message}}), "application/json");
 }
 
 }  // namespace
@@ -114,7 +115,7 @@ DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layou
     nlohmann::ordered_json h = impl_->hub->health();
     h["event_streams"] = streams_.load();
     no_store(res);
-    res.set_content(h.dump(2) + "\n", "application/json");
+    res.set_content(json_text(h, 2) + "\n", "application/json");
   });
   s.Get("/events", [this](const httplib::Request&, httplib::Response& res) {
     ++requests_;

@@ -1,5 +1,7 @@
 #include "display_model.hpp"
 
+#include "coteach/io/input_file.hpp"
+
 namespace coteach::display {
 
 const char* to_string(msg::InstructionStatus status) {
@@ -22,6 +24,17 @@ const char* to_string(msg::ServiceState state) {
   }
   return "unknown";
 }
+
+std::string json_text(const nlohmann::ordered_json& j, int indent) {
+  return j.dump(indent, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+namespace {
+
+// Ids and texts from the wire in log lines: cut, so a 1 MiB id does not make a 1 MiB line.
+std::string cut(const std::string& text) { return io::excerpt(text, 64); }
+
+}  // namespace
 
 nlohmann::ordered_json instruction_json(const msg::Instruction& m) {
   nlohmann::ordered_json j;
@@ -67,36 +80,67 @@ nlohmann::ordered_json instruction_json(const msg::Instruction& m) {
   return j;
 }
 
+msg::Instruction bounded(const msg::Instruction& in) {
+  constexpr std::size_t kMaxJoints = 32;  // the IDL's bound on joints and sticks
+  constexpr std::size_t kMaxRanked = 32;
+  msg::Instruction m = in;
+  if (m.joints().size() > kMaxJoints) m.joints().resize(kMaxJoints);
+  if (m.sticks().size() > kMaxJoints) m.sticks().resize(kMaxJoints);
+  if (m.ranked().size() > kMaxRanked) m.ranked().resize(kMaxRanked);
+  for (auto& j : m.joints()) j.joint(cut(j.joint()));
+  for (auto& st : m.sticks()) {
+    st.stick(cut(st.stick()));
+    st.axis(cut(st.axis()));
+  }
+  for (auto& r : m.ranked()) r = cut(r);
+  m.instructed_primitive(cut(m.instructed_primitive()));
+  m.current_primitive(cut(m.current_primitive()));
+  m.next_primitive(cut(m.next_primitive()));
+  m.plan_event(cut(m.plan_event()));
+  m.target().object(cut(m.target().object()));
+  return m;
+}
+
 std::vector<std::string> DisplayModel::update(const msg::Instruction& m) {
   std::vector<std::string> lines;
+  if (!robots_.contains(m.robot_id()) && robots_.size() >= kMaxTracked) {
+    if (ignored_++ == 0) lines.push_back("more than " + std::to_string(kMaxTracked) +
+                                         " robots: robot '" + cut(m.robot_id()) + "' ignored");
+    return lines;
+  }
   RobotView& v = robots_[m.robot_id()];
   const bool first = !v.have_instruction;
   const msg::Instruction& before = v.instruction;
   if (first || before.status() != m.status()) {
-    lines.push_back("robot '" + m.robot_id() + "': " + to_string(m.status()));
+    lines.push_back("robot '" + cut(m.robot_id()) + "': " + to_string(m.status()));
   }
   if (!first && before.policy_version() != m.policy_version()) {
-    lines.push_back("robot '" + m.robot_id() + "': policy version " +
+    lines.push_back("robot '" + cut(m.robot_id()) + "': policy version " +
                     std::to_string(before.policy_version()) + " -> " +
                     std::to_string(m.policy_version()));
   }
   if (m.status() == msg::INSTRUCTION_OK &&
       (first || before.instructed_primitive() != m.instructed_primitive())) {
     ++v.changes;
-    lines.push_back("robot '" + m.robot_id() + "': do " + m.instructed_primitive() +
+    lines.push_back("robot '" + cut(m.robot_id()) + "': do " + cut(m.instructed_primitive()) +
                     " (confidence " + std::to_string(m.confidence()) + ")");
   }
   if (m.erroneous() && (first || !before.erroneous())) {
     ++v.erroneous_actions;
-    lines.push_back("robot '" + m.robot_id() + "': erroneous action " + m.current_primitive());
+    lines.push_back("robot '" + cut(m.robot_id()) + "': erroneous action " +
+                    cut(m.current_primitive()));
   }
-  v.instruction = m;
+  v.instruction = bounded(m);
   v.have_instruction = true;
   ++v.instructions;
   return lines;
 }
 
 std::vector<std::string> DisplayModel::update(const msg::JoystickInput& j) {
+  if (!robots_.contains(j.robot_id()) && robots_.size() >= kMaxTracked) {
+    ++ignored_;
+    return {};
+  }
   RobotView& v = robots_[j.robot_id()];
   v.joystick = j;
   v.have_joystick = true;
@@ -106,12 +150,23 @@ std::vector<std::string> DisplayModel::update(const msg::JoystickInput& j) {
 std::vector<std::string> DisplayModel::update(const msg::ServiceStatus& s) {
   std::vector<std::string> lines;
   auto it = services_.find(s.name());
-  if (it == services_.end() || it->second.state() != s.state() ||
-      it->second.last_error() != s.last_error()) {
-    lines.push_back("service '" + s.name() + "' on " + s.host() + ": " + to_string(s.state()) +
-                    (s.last_error().empty() ? "" : " (" + s.last_error() + ")"));
+  if (it == services_.end() && services_.size() >= kMaxTracked) {
+    if (ignored_++ == 0) lines.push_back("more than " + std::to_string(kMaxTracked) +
+                                         " services: service '" + cut(s.name()) + "' ignored");
+    return lines;
   }
-  services_[s.name()] = s;
+  // Kept bounded: the first kMaxCounters counters, the host and error cut.
+  msg::ServiceStatus kept = s;
+  if (kept.counters().size() > kMaxCounters) kept.counters().resize(kMaxCounters);
+  kept.host(cut(s.host()));
+  kept.last_error(io::excerpt(s.last_error(), 512));
+  if (it == services_.end() || it->second.state() != kept.state() ||
+      it->second.last_error() != kept.last_error()) {
+    lines.push_back("service '" + cut(s.name()) + "' on " + kept.host() + ": " +
+                    to_string(s.state()) +
+                    (kept.last_error().empty() ? "" : " (" + kept.last_error() + ")"));
+  }
+  services_[s.name()] = std::move(kept);
   return lines;
 }
 

@@ -15,7 +15,7 @@
 #include <optional>
 
 #include "coteach/app/application.hpp"
-#include "coteach/app/status.hpp"
+#include "coteach/app/service_loop.hpp"
 #include "coteach/dds/endpoints.hpp"
 #include "coteach/msg/InstructionPubSubTypes.h"
 #include "coteach/msg/StatusPubSubTypes.h"
@@ -57,7 +57,8 @@ class DisplayNode : public app::Application {
   int http_port() const { return http_ ? http_->port() : 0; }
 
  private:
-  void on_stop() override { wakeup_.notify(); }
+  void on_stop() override { loop_->wake(); }
+  void step(dds::Clock::time_point now, dds::Clock::duration frame_period);
   void write_snapshot();
   void take_samples();
   void publish_frame(dds::Clock::time_point now);
@@ -69,7 +70,6 @@ class DisplayNode : public app::Application {
   ViewOptions view_options_;
   DisplayModel model_;
   std::ofstream record_;
-  std::map<std::string, std::uint64_t> counters_;
   std::string selected_;  ///< robot shown (run() thread)
   std::map<std::string, dds::Clock::time_point> instruction_rx_, joystick_rx_;  // per robot
   struct TopicStats {
@@ -82,13 +82,14 @@ class DisplayNode : public app::Application {
   std::optional<msg::JoystickInput> browser_joystick_;
   std::string browser_robot_;  ///< copy of selected_ for the HTTP threads
 
-  dds::Wakeup wakeup_;
+  dds::Clock::time_point next_frame_{}, next_snapshot_{};  // run() thread
+
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Reader<msg::InstructionPubSubType>> instruction_in_;
   std::unique_ptr<dds::Reader<msg::JoystickInputPubSubType>> joystick_in_;
   std::unique_ptr<dds::Reader<msg::ServiceStatusPubSubType>> status_in_;
   std::unique_ptr<dds::Writer<msg::JoystickInputPubSubType>> joystick_out_;  // browser input
-  std::unique_ptr<app::StatusReporter> status_;
+  std::unique_ptr<app::ServiceLoop> loop_;  // the wake-up, heartbeat, counters
   FrameHub hub_;
   std::unique_ptr<DisplayHttpServer> http_;
 };

@@ -7,23 +7,25 @@
 // manifest) before they are announced, so nothing recorded is lost. Everything announced and
 // published is journaled (journal.hpp).
 //
+// A thin adapter: what to store, announce and publish is DatasetKeeper's (dataset_keeper.hpp);
+// the node turns its decisions into messages, paces the demo stream, and runs on
+// app::ServiceLoop.
+//
 // Threading: listener threads only copy into the readers' queues; run() does the rest.
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
 #include "coteach/app/application.hpp"
 #include "coteach/app/demo_stream.hpp"
-#include "coteach/app/status.hpp"
+#include "coteach/app/service_loop.hpp"
 #include "coteach/dds/endpoints.hpp"
-#include "coteach/io/manifest.hpp"
 #include "coteach/msg/DatasetPubSubTypes.h"
 #include "coteach/msg/RobotStatePubSubTypes.h"
-#include "journal.hpp"
+#include "dataset_keeper.hpp"
 
 namespace coteach::ingest {
 
@@ -45,51 +47,39 @@ IngestConfig load_ingest_config(const app::LaunchOptions& options);
 class IngestNode : public app::Application {
  public:
   explicit IngestNode(IngestConfig config);
-  ~IngestNode() override;
+  ~IngestNode() override = default;  // members in order: readers before what they call
   void run() override;
 
  private:
-  void on_stop() override { wakeup_.notify(); }
-  /// Reads the dataset from disk; a changed demo list starts a new revision (journaled).
-  void load_dataset();
+  void on_stop() override { loop_->wake(); }
+  void step(dds::Clock::time_point now);
+  void take_recordings();
+  void take_requests();
   void announce();
-  void queue_all(const std::string& reason);
-  void store(app::AssembledDemo& demo);
   /// Publishes queued demos (bounded by publish_rate and a time slice); returns when done or
   /// the slice is used up.
   void serve_some();
-  void publish_status(msg::ServiceState state);
+  std::chrono::milliseconds serve_again_{0};  // how soon serve_some() wants the next tick
 
   IngestConfig config_;
-  std::optional<RobotModel> robot_;
+  DatasetKeeper keeper_;
   std::unique_ptr<app::DemoAssembler> assembler_;
-  std::optional<io::Dataset> data_;
-  std::vector<JournalDemo> listed_;                 // current revision's demos
-  std::vector<io::ManifestDemo> entries_;           // manifest entries, relative file names
-  std::optional<std::filesystem::file_time_type> manifest_time_;
-  std::uint64_t revision_ = 0;
-  Journal journal_;
 
-  struct Job {
-    std::size_t demo = 0;     // index into data_->demos
-    std::string reason;       // "announce" or "request <requester> #n"
-  };
-  std::vector<Job> queue_;
-  std::vector<msg::DemoEvent> in_flight_;  // events of queue_.front() still to write
+  dds::Clock::time_point started_{};  // run() began: the stream's wait for a first reader
+  std::optional<dds::Clock::time_point> first_match_;  // a demo reader first matched
+  dds::Clock::time_point next_watch_{};                // the manifest is looked at again then
+  std::vector<msg::DemoEvent> in_flight_;  // events of the front job still to write
+  std::uint64_t in_flight_job_ = 0;        // that job's serial (0: none)
   std::size_t in_flight_next_ = 0;
   double rate_credit_ = 0.0;
   dds::Clock::time_point rate_time_{};
 
-  std::map<std::string, std::uint64_t> counters_;
-  std::string last_error_;
-
-  dds::Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<app::ServiceLoop> loop_;  // the wake-up, heartbeat, counters, last error
   std::unique_ptr<dds::Reader<msg::DemoEventPubSubType>> recording_in_;
   std::unique_ptr<dds::Reader<msg::DatasetRequestPubSubType>> request_in_;
   std::unique_ptr<dds::Writer<msg::DatasetAnnouncementPubSubType>> dataset_out_;
   std::unique_ptr<dds::Writer<msg::DemoEventPubSubType>> demo_out_;
-  std::unique_ptr<app::StatusReporter> status_;
 };
 
 }  // namespace coteach::ingest

@@ -16,12 +16,21 @@
 #include "coteach/io/text_file.hpp"
 
 namespace coteach::ingest {
+namespace {
+
+// One line per event; bytes that are not UTF-8 (ids come from the wire) are replaced (U+FFFD)
+// rather than ending the service with an exception.
+std::string dump_line(const nlohmann::ordered_json& j) {
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+}  // namespace
 
 const std::vector<JournalDemo> Journal::kNone;
 
 Journal::Journal(std::filesystem::path path) : path_(std::move(path)) {
   if (!std::filesystem::exists(path_)) return;
-  const std::string text = io::read_text_file(path_);
+  const std::string text = io::read_text_file(path_, io::InputKind::kJournal);
   std::istringstream in(text);
   std::string line;
   int number = 0;
@@ -134,7 +143,7 @@ void Journal::record_announcement(const std::string& dataset, std::uint64_t revi
     j["demos"].push_back({{"id", d.id}, {"file", d.file}, {"samples", d.samples},
                           {"sha256", d.sha256}});
   }
-  append(j.dump());
+  append(dump_line(j));
   auto it = std::find_if(datasets_.begin(), datasets_.end(),
                          [&](const auto& p) { return p.first == dataset; });
   if (it == datasets_.end()) {
@@ -155,7 +164,7 @@ void Journal::record_publication(const std::string& dataset, std::uint64_t revis
   j["demo"] = demo_id;
   j["samples"] = samples;
   j["reason"] = reason;
-  append(j.dump());
+  append(dump_line(j));
   ++published_;
 }
 

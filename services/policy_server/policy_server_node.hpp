@@ -1,20 +1,30 @@
 #pragma once
 // Policy server: live robot state + task configuration + policy model in, one instruction per
-// live sample out. The inference is coteach::Instructor, the same code as `coteach instruct`.
+// live sample out. A thin adapter: what it decides per robot is Sessions (sessions.hpp, around
+// coteach::Instructor, the same code as `coteach instruct`), which version it serves is
+// PolicySwitch (policy_switch.hpp), offered versions are parsed by PolicyValidator
+// (policy_validator.hpp); the loop, heartbeat and stop are app::ServiceLoop.
 //
-// Threading: DDS listener threads copy samples into the readers' bounded queues and raise
-// wakeup_; the policy switch, commands and the model store run on the thread of run(). Live
-// states (and the heartbeat after them) are answered on the DDS thread that delivered them when
-// the run thread is idle and no command or policy waits (one thread wake-up less per sample),
-// else on the run thread. node_mutex_ serialises the two: every handler runs with it held.
-// Offered policies are validated (parsed: tens of ms) on a validator thread of their own, so
-// live samples keep being answered meanwhile; the validated version is installed by the run
-// thread between two samples. Commands wait until no validation is in flight, so they apply to
-// the versions offered before them.
+// Threading, and which thread touches what:
+// - DDS listener threads copy samples into the readers' bounded queues and wake the loop. The
+//   live-state reader's listener (on_live_state) also answers live states itself, with
+//   node_mutex_ held (try_lock), when the run thread is idle and no command, policy or start-up
+//   store check waits (one thread wake-up less per sample); otherwise it wakes the loop.
+// - The run thread (run(), the ServiceLoop's tick) takes policies, installs validated versions,
+//   applies commands, checks the policy store and answers what the listener left, all with
+//   node_mutex_ held. Only it touches loop_'s counters, last error and version: the tick copies
+//   them from the node (counters_, sessions_) under node_mutex_, and the loop publishes them
+//   after the tick. Errors found on a listener thread wait in sessions_ until the next tick (the
+//   listener wakes the loop, so they are reported at once).
+// - The validator's thread (inside validator_) parses offered versions; it reads only the robot
+//   of policies_ (PolicySwitch::validate is const) and wakes the loop when one is ready.
+// - node_mutex_ guards policies_, sessions_, counters_, the taken counts, the store check and
+//   serving_ (config_, robot_ and pattern_ are read-only after construction). Commands wait
+//   until no validation is in flight, so they apply to the versions offered before them.
+// - Any thread: loop_->wake() and the readers' counters. app::ServiceLoop offers no way to set
+//   its last error from another thread or without logging it, hence the hand-over through
+//   Sessions::take_errors() in the tick.
 #include <chrono>
-#include <condition_variable>
-#include <deque>
-#include <thread>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -25,14 +35,17 @@
 #include <vector>
 
 #include "coteach/app/application.hpp"
-#include "coteach/app/status.hpp"
+#include "coteach/app/service_loop.hpp"
 #include "coteach/core/inference.hpp"
 #include "coteach/dds/endpoints.hpp"
 #include "coteach/msg/InstructionPubSubTypes.h"
 #include "coteach/msg/PolicyModelPubSubTypes.h"
 #include "coteach/msg/RobotStatePubSubTypes.h"
 #include "coteach/msg/TaskConfigPubSubTypes.h"
+#include "instruction_wire.hpp"
 #include "policy_switch.hpp"
+#include "policy_validator.hpp"
+#include "sessions.hpp"
 
 namespace coteach::policy_server {
 
@@ -50,84 +63,51 @@ struct PolicyServerConfig {
 /// Reads the policy server's keys (see config/services/policy_server.yaml); throws io::InputError.
 PolicyServerConfig load_policy_server_config(const app::LaunchOptions& options);
 
-/// Converts one core instruction for the wire (robot, stamps and policy fields are the caller's).
-/// object_names: the policy's object list (InstructionPolicy::object_names), which the target's
-/// object indexes.
-void fill_instruction(const Instruction& in, const RobotModel& robot, const ControlPattern& pattern,
-                      const std::vector<std::string>& object_names, msg::Instruction& out);
-
 class PolicyServerNode : public app::Application {
  public:
   explicit PolicyServerNode(PolicyServerConfig config);
-  ~PolicyServerNode() override;
+  ~PolicyServerNode() override = default;  // members in order: readers before what they call
 
   void run() override;
 
  private:
-  struct Session {  // one live robot
-    std::optional<std::vector<TaskObject>> objects;  // in the policy's object order
-    std::optional<msg::TaskConfig> task;             // as received
-    std::unique_ptr<Instructor> instructor;          // rebuilt on policy swap / new task
-    std::uint64_t generation = 0;                    // PolicySwitch generation it was built for
-    std::shared_ptr<const InstructionPolicy> policy; // keeps the Instructor's policy alive
-    bool stale = false;
-    std::uint64_t last_sequence = 0;
-    double last_stamp = 0.0;
-    std::string task_error;
-  };
-
-  void on_stop() override { wakeup_.notify(); }
+  void on_stop() override { loop_->wake(); }
   void on_live_state();        // the state reader's notify (DDS thread)
-  void serve_live_locked();    // tasks, deadlines, states, heartbeat
+  void tick();                 // run thread: everything, then the loop's status inputs
+  void serve_live_locked();    // tasks, deadlines, states (either thread, node_mutex_ held)
   bool control_pending() const;  // a command or policy is queued and not yet taken
-  bool serves(const std::string& robot_id) const;
-  void handle_policy(const msg::PolicyModel& m);  // queues it for the validator
-  void install_validated();                        // run thread, node_mutex_ held
-  void validate_loop();                            // the validator thread
+  void install_validated();
   void handle_command(const msg::PolicyCommand& c);
-  void handle_task(const msg::TaskConfig& t);
+  void check_store();
   void handle_state(const msg::RobotState& s);
-  void handle_deadline(const msg::RobotState& last);
-  void prepare(Session& session);
-  void publish_status(msg::ServiceState state);
-  void note_error(const std::string& message);
+  void report_errors();        // run thread: sessions_' errors become the loop's last error
 
   PolicyServerConfig config_;
   RobotModel robot_;
   const ControlPattern* pattern_ = nullptr;
   PolicySwitch policies_;
-  std::map<std::string, Session> sessions_;
-  std::string last_error_;
-  std::uint64_t reported_version_ = 0;  // in the last status: a change is published at once
-  std::string reported_error_;
-  std::map<std::string, std::uint64_t> counters_;
+  Sessions sessions_;
+  app::Counters counters_;  // the node's own; sessions_ holds the per-robot ones
   std::uint64_t commands_taken_ = 0;
   std::uint64_t policies_taken_ = 0;
   dds::Clock::time_point store_after_{};  // the store is scanned then if no policy arrived
   bool store_checked_ = false;
-  dds::Clock::time_point next_status_{};
   bool serving_ = false;  // run() is in its loop: live states may be answered on DDS threads
 
   // Guards every member above and the handlers; before the DDS entities so that it outlives
   // their callbacks.
   std::mutex node_mutex_;
 
-  mutable std::mutex validate_mutex_;    // guards the two queues and validator_stop_
-  std::condition_variable validate_cv_;
-  std::deque<msg::PolicyModel> to_validate_;
-  std::deque<ValidatedVersion> validated_;
-  bool validator_stop_ = false;
-  std::size_t validations_in_flight_ = 0;  // queued, parsing or not yet installed (node_mutex_)
-  std::thread validator_;
   // DDS entities: participant first, so that it is destroyed last.
-  dds::Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;
-  std::unique_ptr<dds::Reader<msg::RobotStatePubSubType>> state_in_;
+  std::unique_ptr<app::ServiceLoop> loop_;  // the wake-up, heartbeat, last error, stop
+  std::unique_ptr<PolicyValidator> validator_;  // wakes loop_: destroyed before it
   std::unique_ptr<dds::Reader<msg::TaskConfigPubSubType>> task_in_;
   std::unique_ptr<dds::Reader<msg::PolicyModelPubSubType>> policy_in_;
   std::unique_ptr<dds::Reader<msg::PolicyCommandPubSubType>> command_in_;
   std::unique_ptr<dds::Writer<msg::InstructionPubSubType>> instruction_out_;
-  std::unique_ptr<app::StatusReporter> status_;
+  // Last, so destroyed first: its listener (on_live_state) uses the endpoints above.
+  std::unique_ptr<dds::Reader<msg::RobotStatePubSubType>> state_in_;
 };
 
 }  // namespace coteach::policy_server

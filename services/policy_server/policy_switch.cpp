@@ -5,16 +5,12 @@
 
 #include "coteach/io/error.hpp"
 #include "coteach/io/policy_yaml.hpp"
+#include "coteach/io/text_file.hpp"
 
 namespace coteach::policy_server {
 namespace {
 
 std::string short_hash(const std::string& hash) { return hash.substr(0, 12); }
-
-std::string hash_of_text(const std::string& text) {
-  const auto pos = text.rfind("content_hash:");
-  return io::policy_content_hash(pos == std::string::npos ? text : text.substr(0, pos));
-}
 
 }  // namespace
 
@@ -53,12 +49,13 @@ ValidatedVersion PolicySwitch::validate(std::uint64_t version, const std::string
   const std::string what = "version " + std::to_string(version) + " from " + source;
   if (version == 0) return {false, what + " rejected: version must be >= 1", {}};
   std::shared_ptr<const InstructionPolicy> policy;
+  std::string hash;
   try {
-    policy = std::make_shared<const InstructionPolicy>(io::parse_policy(text, source, &robot_));
+    policy =
+        std::make_shared<const InstructionPolicy>(io::parse_policy(text, source, &robot_, &hash));
   } catch (const std::exception& e) {
     return {false, what + " rejected: " + e.what(), {}};
   }
-  const std::string hash = hash_of_text(text);
   if (!expected_hash.empty() && expected_hash != hash) {
     return {false,
             what + " rejected: announced hash " + short_hash(expected_hash) +
@@ -150,10 +147,15 @@ std::vector<std::string> load_newest_from_store(PolicySwitch& policies,
                          app::held_back_marker(*it).string() + ")");
       continue;
     }
-    std::ifstream in(it->path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    const SwitchResult r = policies.offer(it->version, text.str(), it->path.string());
+    std::string text;
+    try {
+      text = io::read_text_file(it->path, io::InputKind::kPolicy);
+    } catch (const io::InputError& e) {
+      messages.push_back(std::string("version ") + std::to_string(it->version) +
+                         " skipped: " + e.what());
+      continue;
+    }
+    const SwitchResult r = policies.offer(it->version, text, it->path.string());
     messages.push_back(r.message);
     if (r.ok) break;
   }

@@ -1,6 +1,6 @@
 #pragma once
 // Which policy version the policy server serves: validation of offered versions, hot swap, pin,
-// unpin, rollback, and the model store on disk. Pure C++ (no DDS); one thread (the server's),
+// unpin, rollback, and the policy store on disk. Pure C++ (no DDS); one thread (the server's),
 // except validate(), which is const and may run on another thread.
 #include <cstdint>
 #include <filesystem>
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "coteach/app/model_store.hpp"
+#include "coteach/app/policy_store.hpp"
 #include "coteach/core/policy.hpp"
 #include "coteach/core/robot.hpp"
 

@@ -15,7 +15,8 @@
 
 #include "coteach/app/application.hpp"
 #include "coteach/app/demo_stream.hpp"
-#include "coteach/app/status.hpp"
+#include "coteach/app/service_loop.hpp"
+#include "dataset_collector.hpp"
 #include "coteach/core/policy.hpp"
 #include "coteach/dds/endpoints.hpp"
 #include "coteach/msg/DatasetPubSubTypes.h"
@@ -34,27 +35,6 @@ struct SegmenterConfig {
 
 SegmenterConfig load_segmenter_config(const app::LaunchOptions& options);
 
-/// What the segmenter holds of one dataset. Pure bookkeeping (no DDS); one thread.
-class DatasetCollector {
- public:
-  /// A newer revision replaces the older one (its demos are dropped); returns true if taken.
-  bool announce(const msg::DatasetAnnouncement& a);
-  /// Keeps a complete demo of the current revision; returns false (and why) otherwise.
-  bool add(app::AssembledDemo demo, std::uint64_t revision, std::string* why);
-  bool has_announcement() const { return announcement_.has_value(); }
-  const msg::DatasetAnnouncement& announcement() const { return *announcement_; }
-  const RobotModel& robot() const { return robot_; }
-  std::vector<std::string> missing() const;
-  bool complete() const { return has_announcement() && missing().empty(); }
-  /// Moves the demos out, in announcement order (only when complete()); holds none afterwards.
-  std::vector<Demonstration> take_demos();
-
- private:
-  std::optional<msg::DatasetAnnouncement> announcement_;
-  RobotModel robot_;
-  std::map<std::string, Demonstration> demos_;
-};
-
 class SegmenterNode : public app::Application {
  public:
   explicit SegmenterNode(SegmenterConfig config);
@@ -69,8 +49,8 @@ class SegmenterNode : public app::Application {
     dds::Clock::time_point last_activity{};
   };
 
-  void on_stop() override { wakeup_.notify(); }
-  bool wanted(const std::string& dataset) const;
+  void on_stop() override { loop_->wake(); }
+  void step(dds::Clock::time_point now);
   void on_announcement(const msg::DatasetAnnouncement& a);
   void on_event(const msg::DemoEvent& e);
   void segment_and_publish(const std::string& name, Dataset& d);
@@ -81,17 +61,14 @@ class SegmenterNode : public app::Application {
   std::map<std::string, Dataset> datasets_;
   std::uint64_t revision_ = 0;
   std::uint64_t requests_ = 0;
-  std::map<std::string, std::uint64_t> counters_;
-  std::string last_error_;
 
-  dds::Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Reader<msg::DatasetAnnouncementPubSubType>> dataset_in_;
   std::unique_ptr<dds::Reader<msg::DemoEventPubSubType>> demo_in_;
   std::unique_ptr<dds::Writer<msg::DatasetRequestPubSubType>> request_out_;
-  std::unique_ptr<dds::Writer<msg::SegmentationModelPubSubType>> model_out_;
+  std::unique_ptr<dds::Writer<msg::SegmentationModelPubSubType>> segmentation_out_;
   std::unique_ptr<dds::Writer<msg::DemoSegmentsPubSubType>> segments_out_;
-  std::unique_ptr<app::StatusReporter> status_;
+  std::unique_ptr<app::ServiceLoop> loop_;  // the wake-up, heartbeat, counters, last error
 };
 
 }  // namespace coteach::segmenter

@@ -3,15 +3,18 @@
 // robot's sample rate. Its operator either replays demonstrations (simulated in-process or read
 // from a dataset manifest), follows the instructions it receives (the instructed stick
 // deflections drive the joints: velocity = sign x deflection x max velocity, as on the machine),
-// or is a person at a joystick: the newest JoystickInput for its robot_id drives the joints.
-// In replay and follow mode it also publishes, for every state sample, the stick deflections of
-// its operator on rt/coteach/joystick (replay: derived from the demo's joint velocities through
+// is a person at a joystick (the newest JoystickInput for its robot_id drives the joints), or
+// is a simulated novice loading the truck, looking at the instructions. In every mode but
+// joystick it also publishes, for every state sample, the stick deflections of its operator on
+// rt/coteach/joystick (replay: derived from the demo's joint velocities through
 // the control pattern, deflection = velocity / (sign x max velocity), clamped to [-1, 1]).
+//
+// The operators themselves are strategies in common (coteach/sim/operators.hpp); this node only
+// turns wire messages into their inputs and their samples into wire messages, on a ServiceLoop.
 //
 // Threading: listener threads only copy instructions / joystick samples into the readers'
 // queues; run() does the rest.
 #include <cstdint>
-#include <map>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -19,13 +22,15 @@
 #include <vector>
 
 #include "coteach/app/application.hpp"
-#include "coteach/app/status.hpp"
+#include "coteach/app/service_loop.hpp"
 #include "coteach/core/demonstration.hpp"
 #include "coteach/core/robot.hpp"
 #include "coteach/dds/endpoints.hpp"
 #include "coteach/msg/InstructionPubSubTypes.h"
 #include "coteach/msg/RobotStatePubSubTypes.h"
 #include "coteach/msg/TaskConfigPubSubTypes.h"
+#include "coteach/sim/operators.hpp"
+#include "coteach/study/novice_operator.hpp"
 
 namespace coteach::sim_node {
 
@@ -41,9 +46,10 @@ struct SimNodeConfig {
   bool loop = false;                  ///< start over after the last demo
   /// Also publish each replayed demo as a recording on rt/coteach/state/demo (lossless).
   bool publish_demos = false;
-  /// "replay" (the demos), "follow" (the instructions), "joystick" (rt/coteach/joystick) or
-  /// "novice" (a simulated novice loading the truck, looking at the instructions)
-  std::string operator_mode = "replay";
+  /// operator: "replay" (the demos), "follow" (the instructions), "joystick"
+  /// (rt/coteach/joystick) or "novice" (a simulated novice loading the truck, looking at the
+  /// instructions)
+  sim::OperatorMode operator_mode = sim::OperatorMode::kReplay;
   std::string pattern = "iso";        ///< control pattern the sticks are read / written in
   /// replay / follow: publish the operator's stick deflections on rt/coteach/joystick
   bool publish_joystick = true;
@@ -69,76 +75,87 @@ struct SimNodeConfig {
 
 SimNodeConfig load_sim_node_config(const app::LaunchOptions& options);
 
-/// A demo's sample i as a wire message (stamp = time_offset + demo time).
-msg::RobotState make_state(const std::string& robot_id, const Demonstration& demo, std::size_t i,
-                           double time_offset, std::uint64_t sequence);
+/// The robot and the demos of a configuration: the manifest's, or simulated ones.
+void load_robot_and_demos(const SimNodeConfig& config, RobotModel& robot,
+                          std::vector<Demonstration>& demos);
 
-/// Joint velocities [rad/s] the operator produces with the instructed stick deflections, read
-/// in the robot's control pattern (sticks matched by stick and axis name).
-Eigen::VectorXd stick_velocities(const RobotModel& robot, const ControlPattern& pattern,
-                                 const msg::Instruction& instruction);
+/// The operator of the configuration (the mode chosen once, here); pattern may be null only in
+/// replay.
+std::unique_ptr<sim::Operator> make_operator(const SimNodeConfig& config, const RobotModel& robot,
+                                             const ControlPattern* pattern,
+                                             std::vector<Demonstration> demos);
 
-/// Joint velocities [rad/s] of stick deflections (stick, axis, deflection) read in `pattern`:
-/// velocity = sign x clamp(deflection, -1, 1) x max velocity; unknown axes are ignored.
-Eigen::VectorXd deflection_velocities(const RobotModel& robot, const ControlPattern& pattern,
-                                      const std::vector<msg::StickCommand>& axes);
-
-/// Per axis of `pattern`: the deflection that produces joint velocity v [rad/s],
-/// clamp(sign x v / max velocity, -1, 1) (the inverse of deflection_velocities).
-std::vector<double> velocity_deflections(const RobotModel& robot, const ControlPattern& pattern,
-                                         const Eigen::VectorXd& velocity);
+/// Per axis of `pattern`: the deflection of the stick command for that axis (matched by stick
+/// and axis name; the last one counts), clamped to [-1, 1]; 0 where there is none.
+std::vector<double> axis_deflections(const ControlPattern& pattern,
+                                     const std::vector<msg::StickCommand>& sticks);
 
 /// A JoystickInput sample: one StickCommand per axis of `pattern` with the given deflections.
 msg::JoystickInput make_joystick(const std::string& robot_id, double stamp,
                                  const ControlPattern& pattern,
                                  const std::vector<double>& deflections);
 
+/// An instruction for this robot as the operator reads it (sticks in `pattern`).
+sim::InstructionInput instruction_input(const msg::Instruction& ins,
+                                        const ControlPattern& pattern);
+
+/// The novice summary file (YAML): totals so far, after `wall` [s] of wall clock.
+std::string summary_yaml(const SimNodeConfig& config, const study::NoviceTotals& totals,
+                         double wall);
+
+/// The adapter between the wire and the operator (coteach/sim/operators.hpp): on a ServiceLoop
+/// tick it waits for readers, begins episodes (publishing their task configuration) and, on the
+/// sample schedule, gives the operator what arrived and publishes the sample it returns.
 class SimNode : public app::Application {
  public:
   explicit SimNode(SimNodeConfig config);
   ~SimNode() override;
   void run() override;
+  void on_stop() override;
 
  private:
-  void publish_task(const Demonstration& demo);
-  void replay();
-  /// follow / joystick: integrates the operator's joint velocities from the start posture.
-  void drive();
-  /// The operator's stick deflections (per pattern axis) for the next sample; follow: the
-  /// newest instruction, joystick: the newest live joystick sample.
-  std::vector<double> operator_deflections(const ControlPattern& pattern);
-  /// novice: sessions of novice_cycles cycles each; returns when done (or stopped).
-  void novice();
-  void write_summary(const std::string& text);
-  /// After a sample: the status heartbeat when due, then a sleep until the next slot of the
-  /// absolute schedule `next` (advanced by period, so a late tick does not shift later ones).
-  /// Returns true when stopping.
-  bool pace(dds::Clock::time_point& next, dds::Clock::duration period);
-  void publish_joystick(const ControlPattern& pattern, double stamp,
-                        const std::vector<double>& deflections);
-  void wait_for_readers();
-  void publish_demo_event(msg::DemoEventKind kind, const std::string& demo_id,
-                          const Demonstration& demo, std::uint64_t count,
+  void open_endpoints();
+  void tick();
+  bool readers_ready();
+  /// Begins the next episode; false when there is none (the operator is done).
+  bool begin_episode();
+  void end_episode();
+  sim::OperatorInput take_input();
+  void emit(const sim::OperatorSample& s);
+  void write_summary();
+  void publish_task(const sim::Episode& episode);
+  void publish_demo_event(msg::DemoEventKind kind, std::uint64_t count,
                           const msg::RobotState* state);
 
   SimNodeConfig config_;
   RobotModel robot_;
-  std::vector<Demonstration> demos_;
+  const ControlPattern* pattern_ = nullptr;  ///< absent only in replay without joystick output
+  std::unique_ptr<sim::Operator> operator_;
+  study::NoviceOperator* novice_ = nullptr;  ///< operator_, in novice mode
   std::uint64_t sequence_ = 0;
   std::uint64_t revision_ = 0;
-  std::map<std::string, std::uint64_t> counters_;
+
+  // Where the loop is.
+  bool readers_ok_ = false;
+  dds::Clock::time_point readers_until_{};
+  bool in_episode_ = false;
+  bool done_ = false;      ///< the operator has nothing more; idle until stopped
+  bool finished_ = false;  ///< novice with a session count: done, the run is over
+  std::optional<sim::Episode> episode_;
+  bool demo_open_ = false;      ///< replay with publish_demos: a demo is open on the demo stream
+  std::uint64_t recorded_ = 0;  ///< its samples so far
+  dds::Clock::duration period_{};
+  dds::Clock::time_point next_{};  ///< the next sample's slot (absolute schedule)
+  dds::Clock::time_point wall_start_{};
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<msg::RobotStatePubSubType>> state_out_;
   std::unique_ptr<dds::Writer<msg::TaskConfigPubSubType>> task_out_;
   std::unique_ptr<dds::Writer<msg::DemoEventPubSubType>> demo_out_;  // only with publish_demos
-  std::unique_ptr<dds::Reader<msg::InstructionPubSubType>> instruction_in_;  // follow mode
+  std::unique_ptr<dds::Reader<msg::InstructionPubSubType>> instruction_in_;  // follow / novice
   std::unique_ptr<dds::Reader<msg::JoystickInputPubSubType>> joystick_in_;   // joystick mode
-  std::unique_ptr<dds::Writer<msg::JoystickInputPubSubType>> joystick_out_;  // replay / follow
-  std::vector<double> deflections_;   ///< follow / joystick: the operator's current ones
-  std::optional<dds::Clock::time_point> joystick_rx_;  ///< joystick: when the newest arrived
-  std::unique_ptr<app::StatusReporter> status_;
-  dds::Clock::time_point next_status_{};  ///< next heartbeat of pace()
+  std::unique_ptr<dds::Writer<msg::JoystickInputPubSubType>> joystick_out_;  // not joystick mode
+  std::unique_ptr<app::ServiceLoop> loop_;
 };
 
 }  // namespace coteach::sim_node

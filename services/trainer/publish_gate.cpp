@@ -76,6 +76,17 @@ std::string GateResult::figures_text() const {
       f.reversals_per_minute, f.longest_still, f.seconds);
 }
 
+std::string PublishGate::describe() const {
+  const PublishGateConfig& g = config_;
+  if (!g.enabled) return "publish gate disabled: every stored version is published";
+  return fmt::format(
+      "publish gate: rehearsal in world '{}' on {} placements x {} cycles (seed {}, reaction {} "
+      "s); publish if completion >= {}, cycle ratio <= {}, spills per load <= {}, reversals per "
+      "minute <= {}",
+      g.world, g.placements, g.cycles, g.seed, g.reaction, g.completion, g.max_cycle_ratio,
+      g.max_spills_per_load, g.max_reversals_per_minute);
+}
+
 PublishGate::PublishGate(PublishGateConfig config) : config_(std::move(config)) {
   named_ = &sim::world(config_.world);
   named_hash_ = io::robot_hash(named_->robot);

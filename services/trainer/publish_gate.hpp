@@ -85,6 +85,8 @@ class PublishGate {
 
   const PublishGateConfig& config() const { return config_; }
   bool enabled() const { return config_.enabled; }
+  /// One line for the log: the rehearsal and its thresholds, or that the gate is off.
+  std::string describe() const;
   /// True when robot_hash names the world's own robot (evaluate needs no description).
   bool rehearses_without_description(const std::string& robot_hash) const {
     return robot_hash == named_hash_;

@@ -404,17 +404,28 @@ TEST(DisplayConfig, ExampleAndDefaults) {
   EXPECT_EQ(c.update_rate_hz, 25.0);
   EXPECT_FALSE(c.accept_browser_joystick);
   EXPECT_EQ(c.tool_name, "bucket");
-  const DisplayConfig d = load_display_config(app::LaunchOptions{});
+  // No built-in robot: the display reads the same robot description as every other service.
+  try {
+    load_display_config(app::LaunchOptions{});
+    ADD_FAILURE() << "a display without a robot description must not start";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.field(), "robot") << e.what();
+  }
+  test::TempDir dir;
+  app::LaunchOptions minimal;
+  minimal.config = dir.write("display.yaml", "robot: " + std::string(COTEACH_SOURCE_DIR) +
+                                                 "/config/robots/excavator.yaml\n");
+  const DisplayConfig d = load_display_config(minimal);
   EXPECT_EQ(d.http.bind, "127.0.0.1");
   EXPECT_EQ(d.tool_name, "tool");
-  EXPECT_TRUE(d.robot.empty());  // the built-in excavator
 }
 
 TEST(DisplayConfig, BadValuesNameFileLineAndField) {
   test::TempDir dir;
   auto error_of = [&](const std::string& body) -> std::string {
     app::LaunchOptions o;
-    o.config = dir.write("display.yaml", "name: display\n" + body);
+    o.config = dir.write("display.yaml", "name: display\nrobot: " + std::string(COTEACH_SOURCE_DIR) +
+                                             "/config/robots/excavator.yaml\n" + body);
     try {
       load_display_config(o);
     } catch (const io::InputError& e) {
@@ -422,7 +433,7 @@ TEST(DisplayConfig, BadValuesNameFileLineAndField) {
     }
     return "no error";
   };
-  EXPECT_NE(error_of("mode: bar\n").find("display.yaml:2: field 'mode'"), std::string::npos)
+  EXPECT_NE(error_of("mode: bar\n").find("display.yaml:3: field 'mode'"), std::string::npos)
       << error_of("mode: bar\n");
   EXPECT_NE(error_of("pattern: sea\n").find("field 'pattern'"), std::string::npos);
   EXPECT_NE(error_of("http_port: 70000\n").find("field 'http_port'"), std::string::npos);

@@ -48,7 +48,7 @@ TEST(SimJoystick, DeflectionsAndVelocitiesAreInverse) {
   const ControlPattern& iso = *robot.find_pattern("iso");
   Eigen::VectorXd v(4);
   v << 0.4, -0.3, 0.8, 1.5;  // [rad/s] swing, boom, arm, bucket (bucket beyond its 1.2 max)
-  const std::vector<double> d = sim_node::velocity_deflections(robot, iso, v);
+  const std::vector<double> d = iso.deflections(robot.joints, v);
   ASSERT_EQ(d.size(), 4u);  // iso order: left x (swing, -1), left y (arm), right y (boom, -1),
                             // right x (bucket)
   EXPECT_DOUBLE_EQ(d[0], -0.5);
@@ -62,14 +62,16 @@ TEST(SimJoystick, DeflectionsAndVelocitiesAreInverse) {
   ASSERT_EQ(j.axes().size(), 4u);
   EXPECT_EQ(j.axes()[2].stick(), "right");
   EXPECT_EQ(j.axes()[2].axis(), "y");
-  const Eigen::VectorXd back = sim_node::deflection_velocities(robot, iso, j.axes());
+  const Eigen::VectorXd back =
+      iso.joint_velocities(robot.joints, sim_node::axis_deflections(iso, j.axes()));
   EXPECT_NEAR(back[0], 0.4, 1e-12);
   EXPECT_NEAR(back[1], -0.3, 1e-12);
   EXPECT_NEAR(back[2], 0.8, 1e-12);
   EXPECT_NEAR(back[3], 1.2, 1e-12);  // the stick's end stop
   // The same stick motion read in the other pattern moves other joints.
-  const Eigen::VectorXd sae =
-      sim_node::deflection_velocities(robot, *robot.find_pattern("sae"), {axis("left", "y", 1)});
+  const ControlPattern& sae_pattern = *robot.find_pattern("sae");
+  const Eigen::VectorXd sae = sae_pattern.joint_velocities(
+      robot.joints, sim_node::axis_deflections(sae_pattern, {axis("left", "y", 1)}));
   EXPECT_NEAR(sae[1], -0.6, 1e-12);  // sae: push left = boom down
   EXPECT_EQ(sae[2], 0.0);
 }
@@ -162,7 +164,7 @@ TEST_F(SimJoystickBench, ReplayPublishesTheSticksOfEveryState) {
     ASSERT_EQ(j.axes().size(), iso.axes.size());
     const Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(
         s.velocity().data(), static_cast<Eigen::Index>(s.velocity().size()));
-    const std::vector<double> want = sim_node::velocity_deflections(robot_, iso, v);
+    const std::vector<double> want = iso.deflections(robot_.joints, v);
     ASSERT_EQ(s.joystick().size(), want.size());
     for (std::size_t a = 0; a < want.size(); ++a) {
       EXPECT_EQ(j.axes()[a].stick(), iso.axes[a].stick);
@@ -172,7 +174,8 @@ TEST_F(SimJoystickBench, ReplayPublishesTheSticksOfEveryState) {
       EXPECT_LE(std::abs(want[a]), 1.0);
     }
     // Reading the sticks back gives the state's velocities (below the joints' max velocity).
-    const Eigen::VectorXd back = sim_node::deflection_velocities(robot_, iso, j.axes());
+    const Eigen::VectorXd back =
+        iso.joint_velocities(robot_.joints, sim_node::axis_deflections(iso, j.axes()));
     bool any = false;
     for (Eigen::Index k = 0; k < v.size(); ++k) {
       if (std::abs(v[k]) < robot_.joints[static_cast<std::size_t>(k)].max_velocity) {

@@ -13,10 +13,22 @@ gtest_discover_tests(test_dds_pubsub WORKING_DIRECTORY ${dds_test_dir} DISCOVERY
   PROPERTIES LABELS dds TIMEOUT 60 ENVIRONMENT_MODIFICATION "${dds_test_env}"
   RESOURCE_LOCK dds_pubsub_domains)
 
+add_executable(test_service_loop test_service_loop.cpp)
+target_link_libraries(test_service_loop PRIVATE coteach_app GTest::gtest_main)
+gtest_discover_tests(test_service_loop WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 60 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
 add_executable(test_app_config test_app_config.cpp)
 target_link_libraries(test_app_config PRIVATE coteach_app GTest::gtest_main)
 gtest_discover_tests(test_app_config WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+# The wire form of the segmentation model and its hash check: pure conversions, no DDS traffic,
+# so part of the unit tier.
+add_executable(test_app_wire test_app_wire.cpp)
+target_link_libraries(test_app_wire PRIVATE coteach_app GTest::gtest_main)
+gtest_discover_tests(test_app_wire WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS unit TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 
 # Pure hot-swap logic: no DDS traffic, but kept with the service's other tests.
 add_executable(test_policy_switch test_policy_switch.cpp)
@@ -24,6 +36,19 @@ target_link_libraries(test_policy_switch PRIVATE coteach_policy_server coteach_s
   GTest::gtest_main)
 gtest_discover_tests(test_policy_switch WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 120 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+# The policy server's per-robot answers and its validator thread: no DDS traffic.
+add_executable(test_policy_sessions test_policy_sessions.cpp)
+target_link_libraries(test_policy_sessions PRIVATE coteach_policy_server coteach_sim
+  GTest::gtest_main)
+gtest_discover_tests(test_policy_sessions WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS unit TIMEOUT 120 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+# Ingest's dataset decisions (store, revisions, publication queue) on a temporary directory.
+add_executable(test_ingest_keeper test_ingest_keeper.cpp)
+target_link_libraries(test_ingest_keeper PRIVATE coteach_ingest coteach_sim GTest::gtest_main)
+gtest_discover_tests(test_ingest_keeper WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 
 # The trainer's publish gate: rehearsals in a simulated world, no DDS traffic.
 add_executable(test_publish_gate test_publish_gate.cpp)
@@ -55,6 +80,16 @@ target_link_libraries(test_service_configs PRIVATE coteach_policy_server coteach
 target_compile_definitions(test_service_configs PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_service_configs WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+# The segmenter's and trainer's collectors: pure bookkeeping, no DDS traffic.
+add_executable(test_dataset_collector test_dataset_collector.cpp)
+target_link_libraries(test_dataset_collector PRIVATE coteach_segmenter coteach_sim GTest::gtest_main)
+gtest_discover_tests(test_dataset_collector WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS unit TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+add_executable(test_segment_collector test_segment_collector.cpp)
+target_link_libraries(test_segment_collector PRIVATE coteach_trainer coteach_sim GTest::gtest_main)
+gtest_discover_tests(test_segment_collector WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS unit TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 
 add_executable(test_service_cores test_service_cores.cpp)
 target_link_libraries(test_service_cores PRIVATE coteach_policy_server coteach_ingest

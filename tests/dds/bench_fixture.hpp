@@ -87,6 +87,27 @@ class BenchTest : public ::testing::Test {
     return s.str();
   }
 
+  /// A status counter's value, 0 when the service does not report it.
+  static std::uint64_t counter(const msg::ServiceStatus& s, const std::string& name) {
+    for (const auto& c : s.counters()) {
+      if (c.name() == name) return c.value();
+    }
+    return 0;
+  }
+
+  /// The newest status of `name` received so far (older ones queued are discarded), or the next
+  /// one within the timeout when none has arrived yet.
+  template <class Reader>
+  std::optional<msg::ServiceStatus> latest_status(Reader& r, const std::string& name,
+                                                  std::chrono::milliseconds timeout) {
+    std::optional<msg::ServiceStatus> last;
+    while (auto s = r.try_take()) {
+      if (s->name() == name) last = s;
+    }
+    if (last) return last;
+    return wait_status(r, name, [](const auto&) { return true; }, timeout);
+  }
+
   /// Waits (bounded) for a status of `name` that satisfies pred.
   template <class Reader, class Pred>
   std::optional<msg::ServiceStatus> wait_status(Reader& r, const std::string& name, Pred pred,

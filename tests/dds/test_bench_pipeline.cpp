@@ -8,7 +8,7 @@
 #include <map>
 
 #include "bench_fixture.hpp"
-#include "coteach/app/model_store.hpp"
+#include "coteach/app/policy_store.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/atomic_file.hpp"
@@ -173,8 +173,18 @@ TEST_F(PipelineTest, SegmenterKilledMidDatasetGivesTheSamePolicy) {
   const auto got = wait_store(1, 60s);
   ASSERT_EQ(got.size(), 1u) << logs();
   EXPECT_EQ(got[0], want) << "policy after the restart differs from `coteach train`";
-  std::this_thread::sleep_for(500ms);
-  EXPECT_EQ(app::scan_store(dir_ / "store").size(), 1u);  // no second version
+  // No second version: once the trainer reports that it received the segments of all 4 demos
+  // and trained once, nothing is left for it to train on.
+  const auto settled = wait_status(
+      status, "trainer",
+      [](const msg::ServiceStatus& s) {
+        return counter(s, "segment_messages") >= 4 && counter(s, "trainings") >= 1;
+      },
+      20s);
+  ASSERT_TRUE(settled.has_value()) << logs();
+  EXPECT_EQ(counter(*settled, "trainings"), 1u);
+  EXPECT_EQ(counter(*settled, "versions_stored"), 1u);
+  EXPECT_EQ(app::scan_store(dir_ / "store").size(), 1u);
   const std::string journal = read_file(dir_ / "data" / "journal.jsonl");
   EXPECT_NE(journal.find("\"reason\":\"request segmenter"), std::string::npos) << journal;
 }
@@ -188,6 +198,8 @@ TEST_F(PipelineTest, TrainerKilledMidDatasetGivesTheSamePolicy) {
   const std::string want_v1 = offline_policy(dir_ / "data" / "manifest.yaml", "offline1");
   dds::Reader<msg::DatasetAnnouncementPubSubType> announcements(
       *participant_, dds::topics::kDataset, dds::qos::latest_reader(), 16);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
+                                                   dds::qos::latest_reader(), 1024);
   launch_pipeline();
   auto got = wait_store(1, 60s);
   ASSERT_EQ(got.size(), 1u) << logs();
@@ -229,6 +241,12 @@ TEST_F(PipelineTest, TrainerKilledMidDatasetGivesTheSamePolicy) {
   EXPECT_EQ(got[1], want_v2) << "policy after the restart differs from `coteach train`";
 
   // Ingest restarted on the same files: same revision, nothing new stored.
+  // The segmenter's status once it reports both revisions segmented (a status taken earlier
+  // may predate its report of revision 2).
+  const auto before = wait_status(
+      status, "segmenter",
+      [](const msg::ServiceStatus& s) { return counter(s, "datasets_segmented") >= 2; }, 10s);
+  ASSERT_TRUE(before.has_value()) << logs();
   ChildProcess* ingest = children_[0].get();
   EXPECT_EQ(ingest->stop(SIGTERM, 2s), std::optional<int>(0)) << log_of("ingest");
   launch(kIngestExe, write_config("ingest", "dataset_dir: data\n"), "ingest");
@@ -242,7 +260,22 @@ TEST_F(PipelineTest, TrainerKilledMidDatasetGivesTheSamePolicy) {
   }
   EXPECT_NE(log_of("ingest").find("announced dataset 'data' revision 2"), std::string::npos)
       << log_of("ingest");
-  std::this_thread::sleep_for(1s);
+  // The restarted ingest streams the 4 demos again on start: wait until the segmenter has
+  // received all of them (evidence the stream arrived), then for two more of its status
+  // periods: it segments nothing new (same revision), so the trainer gets nothing to store.
+  const std::uint64_t received = counter(*before, "demos_received");
+  const auto restreamed = wait_status(
+      status, "segmenter",
+      [&](const msg::ServiceStatus& s) { return counter(s, "demos_received") >= received + 4; },
+      30s);
+  ASSERT_TRUE(restreamed.has_value()) << logs();
+  std::optional<msg::ServiceStatus> later;
+  for (int i = 0; i < 2; ++i) {
+    later = wait_status(status, "segmenter", [](const auto&) { return true; }, 5s);
+    ASSERT_TRUE(later.has_value()) << logs();
+  }
+  EXPECT_EQ(counter(*later, "datasets_segmented"), counter(*before, "datasets_segmented"))
+      << logs();
   EXPECT_EQ(app::scan_store(dir_ / "store").size(), 2u) << logs();
 }
 
@@ -335,7 +368,7 @@ TEST_F(PipelineTest, PolicyForAnotherRobotIsRejectedOnTheWire) {
     msg::PolicyModel m;
     m.robot_name(robot_name);
     m.version(version);
-    m.content_hash(io::policy_content_hash(text.substr(0, text.rfind("content_hash:"))));
+    m.content_hash(io::policy_text_hash(text));
     m.producer("bench");
     m.text(text);
     return m;
@@ -348,11 +381,17 @@ TEST_F(PipelineTest, PolicyForAnotherRobotIsRejectedOnTheWire) {
   ASSERT_TRUE(rejected.has_value()) << log_of("ps");
   EXPECT_EQ(rejected->policy_version(), 1u);
   std::printf("rejected: %s\n", rejected->last_error().c_str());
-  // Another robot's name: not this server's business, ignored; version 1 still serves.
+  // Another robot's name: not this server's business, ignored; version 1 still serves. Evidence
+  // that the server handled it: its count of policies received goes up by one.
+  const std::uint64_t received = counter(*rejected, "policies_received");
   ASSERT_TRUE(models.write_reliably(message(loader.name, 3, other.text), 5s));
-  std::this_thread::sleep_for(500ms);
-  const auto after = wait_status(status, "ps", [](const auto&) { return true; }, 5s);
-  ASSERT_TRUE(after.has_value());
+  const auto after = wait_status(
+      status, "ps",
+      [&](const msg::ServiceStatus& s) { return counter(s, "policies_received") > received; },
+      10s);
+  ASSERT_TRUE(after.has_value()) << log_of("ps");
+  EXPECT_EQ(counter(*after, "policies_received"), received + 1);
+  EXPECT_EQ(counter(*after, "policies_rejected"), counter(*rejected, "policies_rejected"));
   EXPECT_EQ(after->policy_version(), 1u);
   EXPECT_TRUE(server.running());
   EXPECT_EQ(server.stop(SIGTERM, 2s), std::optional<int>(0)) << log_of("ps");

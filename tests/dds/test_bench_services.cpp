@@ -52,17 +52,6 @@ Demonstration expected_demo(const RobotModel& robot, std::uint64_t seed) {
   return sim::simulate_truck_loading(robot, opts).demos.front().demo;
 }
 
-std::vector<TaskObject> objects_in_policy_order(const Demonstration& demo,
-                                                const InstructionPolicy& policy) {
-  std::vector<TaskObject> out;
-  for (const auto& name : policy.object_names) {
-    for (const auto& o : demo.objects) {
-      if (o.name == name) out.push_back(o);
-    }
-  }
-  return out;
-}
-
 /// Field-by-field comparison of a served instruction with the offline Instructor's.
 void expect_same(const msg::Instruction& got, const Instruction& want, const RobotModel& robot,
                  const ControlPattern& pattern, const std::vector<std::string>& object_names) {
@@ -202,7 +191,7 @@ TEST_F(BenchTest, InstructionsEqualOfflineInstructor) {
     ASSERT_EQ(m.policy_version(), 1u);
     ASSERT_LT(m.source_sequence(), demo.size());
     if (!started) {
-      offline.reset(objects_in_policy_order(demo, policy));
+      offline.reset(objects_in_policy_order(policy, demo.objects).value());
       started = true;
     } else {
       ASSERT_GT(m.source_sequence(), last_sequence);  // one instruction per sample, in order
@@ -234,7 +223,7 @@ msg::PolicyModel policy_message(const RobotModel& robot, std::uint64_t version,
   msg::PolicyModel m;
   m.robot_name(robot.name);
   m.version(version);
-  m.content_hash(io::policy_content_hash(text.substr(0, text.rfind("content_hash:"))));
+  m.content_hash(io::policy_text_hash(text));
   m.stamp(0.0);
   m.producer("bench");
   m.text(text);
@@ -363,7 +352,9 @@ TEST_F(BenchTest, CommandLineAndBadConfiguration) {
     EXPECT_EQ(version.wait_exit(5s), std::optional<int>(0));
   }
   EXPECT_NE(log_of("version").find("0.1.0"), std::string::npos);
-  const std::string bad = write_config("bad", "robot: x.yaml\nmodel_stor: store\n");
+  // A real robot: the misspelt key is the configuration's one fault.
+  const std::string bad =
+      write_config("bad", "robot: " + kRobotFile.string() + "\nmodel_stor: store\n");
   ChildProcess ps(kPolicyServerExe, {"--config", bad}, (dir_ / "bad.log").string());
   EXPECT_EQ(ps.wait_exit(5s), std::optional<int>(2));
   EXPECT_NE(log_of("bad").find("bad.yaml:4: field 'model_stor': unknown key"), std::string::npos)
@@ -376,7 +367,7 @@ TEST_F(BenchTest, DisplayShowsInstructionsAndServices) {
   io::write_file_new(dir_ / "store" / policy_server::store_file_name(1), trained.text);
   const std::string robot_line = "robot: " + kRobotFile.string() + "\n";
   auto& display = launch(kDisplayExe,
-                         write_config("display", "snapshot_file: snapshot.json\n"
+                         write_config("display", robot_line + "snapshot_file: snapshot.json\n"
                                                  "snapshot_period_ms: 100\nhttp_port: 0\n"
                                                  "record_file: instructions.jsonl\n"),
                          "display");
@@ -462,7 +453,8 @@ TEST_F(BenchTest, SimulatedOperatorFollowsInstructions) {
   }
   for (const auto& ins : got) {
     if (ins.status() != msg::INSTRUCTION_OK) continue;
-    const Eigen::VectorXd v = sim_node::stick_velocities(robot_, pattern, ins);
+    const Eigen::VectorXd v =
+        pattern.joint_velocities(robot_.joints, sim_node::axis_deflections(pattern, ins.sticks()));
     for (const auto& s : seen) {
       if (s.sequence_number() != ins.source_sequence() + 1) continue;  // the next sample
       bool same = true;

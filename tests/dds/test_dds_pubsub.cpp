@@ -158,7 +158,11 @@ TEST_F(DdsPubSub, LosslessStreamDeliversEverySampleInOrder) {
     ASSERT_TRUE(w.write_reliably(e, 5s)) << i;
   }
   EXPECT_TRUE(w.wait_for_acknowledgments(10s));
-  const auto got = r.take_n(kCount, 10s);
+  std::vector<msg::DemoEvent> got;
+  const auto until = Clock::now() + 10s;
+  while (got.size() < kCount && Clock::now() < until) {
+    if (auto m = r.take(100ms)) got.push_back(std::move(*m));
+  }
   std::printf("%zu lossless samples in %.0f ms\n", got.size(),
               std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
   ASSERT_EQ(got.size(), kCount);

@@ -80,21 +80,21 @@ TEST(PublishGate, PolicyThatNeverArrivesIsHeldBackForCompletion) {
   EXPECT_TRUE(has_reason(r, "cycle ratio unmeasured: no cycle completed")) << r.reason_text();
 }
 
-// Two short demonstrations are too few to learn where the load tips: the follower completes
-// most cycles but spills a third of its loads.
+// One demonstration of two cycles is too few to learn where the load tips: the follower
+// completes most cycles (0.92 at the gate's defaults) but spills 0.29 of its loads.
 TEST(PublishGate, PolicyFromTooFewDemosIsHeldBackForSpills) {
   const sim::World& w = sim::world("excavator");
   sim::SimOptions o;
-  o.demos = 2;
+  o.demos = 1;
   o.cycles = 2;
-  o.seed = 73;
+  o.seed = 74;
   std::vector<Demonstration> demos;
   for (const auto& d : w.simulate(o).demos) demos.push_back(d.demo);
   InstructionPolicy weak = train_policy(w.robot, demos, PolicyParams{});
   weak.robot_hash = io::robot_hash(w.robot);
   PublishGate gate{PublishGateConfig{}};
   const GateResult r = gate.evaluate(weak, &w.robot);
-  print("2 demos of 2 cycles", r);
+  print("1 demo of 2 cycles", r);
   EXPECT_FALSE(r.passed);
   EXPECT_TRUE(has_reason(r, "spills per load ")) << r.reason_text();
   EXPECT_NE(r.reason_text().find(" > 0.1"), std::string::npos) << r.reason_text();

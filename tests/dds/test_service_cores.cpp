@@ -1,11 +1,11 @@
 // Pure parts of the services, without DDS: demo reassembly (ingest), display model, conversion of
-// instructions for the wire (policy server), model store.
+// instructions for the wire (policy server), policy store.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <unistd.h>
 
-#include "coteach/app/model_store.hpp"
+#include "coteach/app/policy_store.hpp"
 #include "coteach/sim/excavator_sim.hpp"
 #include "coteach/app/demo_stream.hpp"
 #include "coteach/io/error.hpp"
@@ -92,6 +92,36 @@ TEST(DisplayModel, LogsChangesNotEverySample) {
   EXPECT_EQ(j["robots"]["r1"]["instructions"], 4);
   EXPECT_EQ(j["robots"]["r1"]["erroneous_actions"], 1);
   EXPECT_EQ(j["robots"]["r1"]["instruction"]["instructed"], "2212");
+}
+
+// Anyone on the domain can publish statuses and instructions: what the display keeps is bounded.
+TEST(DisplayModel, KeepsABoundedNumberOfServicesRobotsAndCounters) {
+  display::DisplayModel m;
+  msg::ServiceStatus s;
+  s.name("flood");
+  s.state(msg::SERVICE_RUNNING);
+  std::vector<msg::Counter> counters(100000);
+  for (std::size_t k = 0; k < counters.size(); ++k) counters[k].name("c" + std::to_string(k));
+  s.counters(counters);
+  s.last_error(std::string(1 << 20, 'e'));
+  EXPECT_EQ(m.update(s).size(), 1u);
+  EXPECT_EQ(m.services().at("flood").counters().size(), display::DisplayModel::kMaxCounters);
+  EXPECT_LT(m.services().at("flood").last_error().size(), 1024u);
+  EXPECT_EQ(m.to_json()["services"]["flood"]["counters"].size(),
+            display::DisplayModel::kMaxCounters);
+  for (int k = 0; k < 200; ++k) {
+    s.name("s" + std::to_string(k));
+    m.update(s);
+    msg::Instruction i;
+    i.robot_id("r" + std::to_string(k));
+    m.update(i);
+  }
+  EXPECT_EQ(m.services().size(), display::DisplayModel::kMaxTracked);
+  EXPECT_EQ(m.robots().size(), display::DisplayModel::kMaxTracked);
+  EXPECT_EQ(m.ignored(), 2u * 200u - 2u * display::DisplayModel::kMaxTracked + 1u);
+  s.name("flood");  // a known service is still updated
+  s.state(msg::SERVICE_STOPPING);
+  EXPECT_EQ(m.update(s).size(), 1u);
 }
 
 TEST(PolicyServerConvert, JointsAndSticksFollowThePattern) {

@@ -163,6 +163,44 @@ TEST_F(TruckLoading, ExpertReplayIsRarelyErroneousAndInstructionsDoNotFlicker) {
       << "the plan does not follow a competent operator's own moves";
 }
 
+// The erroneous-action rule on real data, from below: the expert replay above is rarely flagged,
+// and the same recordings played with every velocity's sign flipped (each stick moved the wrong
+// way, positions as recorded) are flagged often, also where the mirrored action is one the
+// experts do execute elsewhere (the probability branch of the rule, not only "never executed").
+TEST_F(TruckLoading, MirroredExpertActionsAreFlaggedErroneous) {
+  Instructor ins(*policy_, *robot_, "iso");
+  std::size_t actions = 0, erroneous = 0, known = 0, known_erroneous = 0;
+  for (const auto& d : held_->demos) {
+    ins.reset(d.demo.objects);
+    PrimitiveCode prev_current = 0;
+    for (std::size_t i = 0; i < d.demo.size(); ++i) {
+      const Eigen::VectorXd v = -d.demo.velocity.row(static_cast<Eigen::Index>(i)).transpose();
+      const Eigen::VectorXd q = d.demo.position.row(static_cast<Eigen::Index>(i)).transpose();
+      const Instruction& out = ins.step(d.demo.time[i], q.data(), v.data());
+      const bool new_action = i > 0 && out.current != prev_current;
+      if (new_action && out.current != stationary_primitive(4)) {
+        ++actions;
+        const bool is_known = policy_->primitive_index(out.current).has_value();
+        known += is_known;
+        if (out.erroneous) {
+          ++erroneous;
+          known_erroneous += is_known;
+        }
+      }
+      prev_current = out.current;
+    }
+  }
+  std::printf("mirrored replay: %zu actions, %zu erroneous; %zu executed by experts somewhere, "
+              "%zu of them erroneous here\n",
+              actions, erroneous, known, known_erroneous);
+  // Measured: 141 of 301 mirrored actions flagged (47 %), every one of them a primitive the
+  // experts execute somewhere; the expert's own replay: 5 of 454 (1.1 %).
+  ASSERT_GT(actions, 100u);
+  EXPECT_GE(erroneous * 100, actions * 30);
+  ASSERT_GT(known, 100u);
+  EXPECT_GE(known_erroneous * 100, known * 30);
+}
+
 // One noisy sample (a velocity spike on a joint) changes neither the operator's primitive nor
 // the instruction.
 TEST_F(TruckLoading, OneNoisySampleDoesNotChangeTheInstruction) {

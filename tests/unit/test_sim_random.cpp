@@ -62,7 +62,12 @@ TEST(SimRandom, DerivedSeedsAreDistinct) {
     }
   }
   EXPECT_EQ(seeds.size(), 4u * 50u * 4u);
-  EXPECT_EQ(derive_seed(1, 2, 3), derive_seed(1, 2, 3));
+  // The three arguments play different roles: exchanging any two gives another seed (a plain
+  // sum or xor of them would not).
+  const std::uint64_t s = derive_seed(1, 2, 3);
+  EXPECT_NE(s, derive_seed(2, 1, 3));
+  EXPECT_NE(s, derive_seed(1, 3, 2));
+  EXPECT_NE(s, derive_seed(3, 2, 1));
 }
 
 }  // namespace

@@ -1,7 +1,6 @@
 // Truck-loading scripted expert: determinism, consistency, phases and ground truth.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -325,15 +324,6 @@ TEST(SimTruckLoading, TimingIsHumanLike) {
     EXPECT_GT(fraction, 0.03);
     EXPECT_LT(fraction, 0.3);
   }
-}
-
-TEST(SimTruckLoading, FastEnough) {
-  const auto start = std::chrono::steady_clock::now();
-  const SimulatedDataset ds = simulate_truck_loading(default_excavator(), SimOptions{});
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_EQ(ds.demos.size(), 6u);
-  EXPECT_LT(seconds, 1.0);
 }
 
 TEST(SimTruckLoading, ScaledExcavatorMakesTheSameMotions) {

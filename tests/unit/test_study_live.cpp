@@ -15,7 +15,9 @@ namespace {
 struct LiveRun {
   std::vector<CycleMetrics> cycles;
   std::vector<double> trajectory;  // boom angle per sample
-  std::size_t erroneous_answers = 0;
+  std::size_t erroneous_answers = 0;  // samples answered with the erroneous flag set
+  std::size_t erroneous_edges = 0;    // times the flag went from clear to set
+  std::size_t action_changes = 0;     // changes of the answered primitive after the first sample
 };
 
 LiveRun run(const RobotModel& robot, const InstructionPolicy& policy, sim::Display display,
@@ -27,6 +29,8 @@ LiveRun run(const RobotModel& robot, const InstructionPolicy& policy, sim::Displ
   op.begin(task);
   instructor.reset(task.objects());
   LiveRun r;
+  bool flagged = false;
+  PrimitiveCode current = 0;
   for (std::size_t i = 0; i < max_samples && op.dumps() < 2; ++i) {
     op.step();
     const Instruction& ins =
@@ -35,6 +39,10 @@ LiveRun run(const RobotModel& robot, const InstructionPolicy& policy, sim::Displ
     op.answer(ins.current, ins.erroneous);
     op.show(ins.joystick);  // seen at the next sample, as over DDS
     r.erroneous_answers += ins.erroneous;
+    r.erroneous_edges += ins.erroneous && !flagged;
+    r.action_changes += i > 0 && ins.current != current;
+    flagged = ins.erroneous;
+    current = ins.current;
     r.trajectory.push_back(op.plant().position()[1]);
   }
   r.cycles = op.cycles();
@@ -54,9 +62,21 @@ TEST(LiveOperator, GuidedNoviceLoadsTheTruckAndCountsItsActions) {
   EXPECT_GT(a.cycles[0].cycle_time, 2.0);   // [s] a real cycle, not an artefact
   EXPECT_LT(a.cycles[0].cycle_time, 120.0);
   EXPECT_GT(a.cycles[0].primitives, 3u);    // the answers' primitives are what is counted
-  std::size_t erroneous = 0;
-  for (const auto& c : a.cycles) erroneous += c.erroneous;
-  EXPECT_LE(erroneous, a.erroneous_answers);  // rising edges of the flag, not samples
+  // The run ends at the second dump: the two cycles cover every answered sample, so their
+  // counts are the flag's rising edges and the primitive changes counted here, sample by sample.
+  ASSERT_EQ(a.cycles.size(), 2u);
+  std::size_t erroneous = 0, primitives = 0;
+  for (const auto& c : a.cycles) {
+    EXPECT_TRUE(c.completed);
+    erroneous += c.erroneous;
+    primitives += c.primitives;
+  }
+  EXPECT_EQ(erroneous, a.erroneous_edges);
+  EXPECT_EQ(primitives, a.action_changes);
+  // A guided novice makes erroneous actions (docs/study.md: about 19 per cycle with bars), and
+  // a flag lasts while its action does: fewer rising edges than flagged samples.
+  EXPECT_GT(erroneous, 0u);
+  EXPECT_LT(erroneous, a.erroneous_answers);
   EXPECT_FALSE(std::isnan(a.cycles[0].dump_height));
 
   // Same seed, same novice and task: the same trajectory; another seed, another one.

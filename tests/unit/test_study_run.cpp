@@ -1,11 +1,14 @@
 // The simulated study end to end: determinism, assignment, outputs.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "coteach/io/error.hpp"
 #include "coteach/sim/excavator_sim.hpp"
 #include "coteach/study/report.hpp"
+#include "coteach/study/stats.hpp"
 #include "coteach/study/study.hpp"
 #include "coteach/study/study_yaml.hpp"
 
@@ -150,4 +153,48 @@ TEST(StudyRun, ConfigErrorsNameLineAndField) {
   }
   EXPECT_THROW(parse_study_config("study: {cycles: 0}\n", "s.yaml"), io::InputError);
   EXPECT_THROW(parse_study_config("novice: {attention: [0.5, 1.5]}\n", "s.yaml"), io::InputError);
+}
+
+namespace {
+
+struct DumpHeights {
+  std::vector<double> none, bars;  // [m] training-session mean per participant with a dump
+};
+
+DumpHeights dump_heights(std::size_t participants, std::uint64_t seed) {
+  const RobotModel robot = sim::default_excavator();
+  StudyConfig config;
+  config.participants = participants;
+  config.seed = seed;
+  const InstructionPolicy policy = train_study_policy(robot, config);
+  const StudyResult r = run_study(robot, policy, config);
+  DumpHeights h;
+  for (const ParticipantResult& p : r.participants) {
+    if (std::isnan(p.training.dump_height)) continue;
+    if (p.group == Group::kNone) h.none.push_back(p.training.dump_height);
+    if (p.group == Group::kBars) h.bars.push_back(p.training.dump_height);
+  }
+  return h;
+}
+
+double mean(const std::vector<double>& x) {
+  double s = 0.0;
+  for (const double v : x) s += v;
+  return s / static_cast<double>(x.size());
+}
+
+}  // namespace
+
+// The direction the study shows today (docs/study.md): novices guided by the bars dump lower
+// over the truck bed than novices without a screen. 60 participants (20 per group) on seed 1:
+// no GUI 0.159 m, bars 0.111 m, Mann-Whitney p = 0.0005. Over seeds 1-5 and 11-13 at this size
+// the bars are lower by 0.030-0.068 m with p <= 0.037 (docs/testing.md); with 30 or 45
+// participants some seed shows no difference, so this is the smallest size kept.
+TEST(StudyRun, BarsDumpLowerThanNoGui) {
+  const DumpHeights h = dump_heights(60, 1);
+  ASSERT_GE(h.none.size(), 15u);
+  ASSERT_GE(h.bars.size(), 15u);
+  EXPECT_LT(mean(h.bars), mean(h.none) - 0.02) << "bars " << mean(h.bars) << " m, no GUI "
+                                               << mean(h.none) << " m";
+  EXPECT_LT(mann_whitney(h.bars, h.none).p, 0.05);
 }

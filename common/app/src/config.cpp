@@ -1,8 +1,10 @@
 #include "coteach/app/config.hpp"
+#include "coteach/io/input_file.hpp"
 #include "coteach/io/text_file.hpp"
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -26,6 +28,7 @@ const char* type_name() {
 
 ConfigMap ConfigMap::from_text(const std::string& text, const std::string& source_name) {
   YAML::Node root;
+  io::check_yaml_shape(text, source_name);
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
@@ -37,7 +40,7 @@ ConfigMap ConfigMap::from_text(const std::string& text, const std::string& sourc
 }
 
 ConfigMap ConfigMap::load_file(const std::filesystem::path& path) {
-  return from_text(io::read_text_file(path), path.string());
+  return from_text(io::read_text_file(path, io::InputKind::kConfig), path.string());
 }
 
 ConfigMap::ConfigMap(YAML::Node node, std::string source, std::string prefix,
@@ -52,7 +55,7 @@ bool ConfigMap::has(const std::string& key) const { return node_.IsMap() && node
 int ConfigMap::line_of(const std::string& key) const {
   if (has(key)) {
     for (const auto& kv : node_) {
-      if (kv.first.as<std::string>() == key) return kv.first.Mark().line + 1;
+      if (kv.first.IsScalar() && kv.first.Scalar() == key) return kv.first.Mark().line + 1;
     }
   }
   return node_.IsDefined() && !node_.IsNull() ? node_.Mark().line + 1 : 0;
@@ -83,6 +86,45 @@ void ConfigMap::optional(const std::string& key, T& value) {
     value = n.as<T>();
   } catch (const YAML::Exception&) {
     fail(key, std::string("expected ") + type_name<T>());
+  }
+  if constexpr (std::is_same_v<T, double>) {
+    if (!std::isfinite(value)) fail(key, "must be a finite number, found '" + n.Scalar() + "'");
+  }
+  if constexpr (std::is_same_v<T, std::vector<double>>) {
+    for (const double v : value) {
+      if (!std::isfinite(v)) fail(key, "every number must be finite");
+    }
+  }
+}
+
+void ConfigMap::check_file(const std::string& key, const std::filesystem::path& path,
+                           const std::string& what) const {
+  if (path.empty()) return;
+  const std::string why = io::not_a_regular_file(path);
+  if (!why.empty()) {
+    fail(key, what + " '" + io::excerpt(path.string(), 256) + "' " + why);
+  }
+}
+
+void ConfigMap::check_directory(const std::string& key, const std::filesystem::path& path,
+                                const std::string& what, bool may_be_missing) const {
+  if (path.empty()) return;
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (st.type() == std::filesystem::file_type::not_found) {
+    if (!may_be_missing) fail(key, what + " '" + io::excerpt(path.string(), 256) + "' does not exist");
+    return;
+  }
+  if (st.type() != std::filesystem::file_type::directory) {
+    fail(key, what + " '" + io::excerpt(path.string(), 256) + "' is not a directory");
+  }
+}
+
+void ConfigMap::check_range(const std::string& key, long long value, long long lo,
+                            long long hi) const {
+  if (value < lo || value > hi) {
+    fail(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " +
+                  std::to_string(value));
   }
 }
 
@@ -133,7 +175,10 @@ ConfigMap& ConfigMap::child(const std::string& key) {
 void ConfigMap::finish() const {
   if (node_.IsMap()) {
     for (const auto& kv : node_) {
-      const std::string key = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) {
+        throw io::InputError(source_, kv.first.Mark().line + 1, prefix_, "keys must be plain names");
+      }
+      const std::string key = kv.first.Scalar();
       if (!used_.count(key)) {
         throw io::InputError(source_, kv.first.Mark().line + 1, field(key), "unknown key");
       }

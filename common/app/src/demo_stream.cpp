@@ -1,11 +1,13 @@
 #include "coteach/app/demo_stream.hpp"
 
 #include "coteach/app/wire.hpp"
+#include "coteach/io/input_file.hpp"
 
 namespace coteach::app {
 
 std::string safe_file_stem(const std::string& id) {
-  std::string out = id.empty() ? "demo" : id;
+  // Cut well below the file systems' 255-byte names, leaving room for "-N.csv".
+  std::string out = id.empty() ? "demo" : id.substr(0, kMaxFileStem);
   for (char& c : out) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
                     c == '-' || c == '_' || c == '.';
@@ -23,9 +25,9 @@ AssembledDemo DemoAssembler::finish(const Key& key, Open& open, bool ended,
   out.demo_id = open.demo_id;
   out.problem = open.problem;
   if (!ended && out.problem.empty()) out.problem = "interrupted by the next BEGIN before its END";
-  if (ended && announced != open.samples.size() && out.problem.empty()) {
+  if (ended && announced != open.received && out.problem.empty()) {
     out.problem = "END announced " + std::to_string(announced) + " samples, received " +
-                  std::to_string(open.samples.size());
+                  std::to_string(open.received);
   }
   if (open.samples.size() < 2 && out.problem.empty()) out.problem = "fewer than 2 samples";
   const auto n = static_cast<Eigen::Index>(robot_.dof());
@@ -72,17 +74,39 @@ std::vector<AssembledDemo> DemoAssembler::feed(const msg::DemoEvent& e) {
       {
         Open o;
         o.demo_id = e.demo_id();
-        o.objects = objects_from_message(e.objects());
+        if (e.objects().size() > kMaxTaskObjects) {
+          // Checked here: the manifest's checks of 10^5 objects would take minutes.
+          o.problem = "BEGIN names " + std::to_string(e.objects().size()) +
+                      " task objects, at most " + std::to_string(kMaxTaskObjects);
+        } else {
+          o.objects = objects_from_message(e.objects());
+        }
         open_[key] = std::move(o);
       }
       break;
     case msg::DEMO_SAMPLE:
       if (it == open_.end()) break;  // no BEGIN seen (joined mid-demo): nothing to attach to
       if (it->second.demo_id != e.demo_id() && it->second.problem.empty()) {
-        it->second.problem = "sample of demo '" + e.demo_id() + "' inside '" +
-                             it->second.demo_id + "'";
+        it->second.problem = "sample of demo '" + io::excerpt(e.demo_id()) + "' inside '" +
+                             io::excerpt(it->second.demo_id) + "'";
       }
-      it->second.samples.push_back(e.state());
+      if (it->second.problem.empty() && (e.state().position().size() != robot_.dof() ||
+                                         e.state().velocity().size() != robot_.dof())) {
+        it->second.problem = "sample " + std::to_string(it->second.received) + " has " +
+                             std::to_string(e.state().position().size()) + " positions and " +
+                             std::to_string(e.state().velocity().size()) +
+                             " velocities, the robot has " + std::to_string(robot_.dof()) +
+                             " joints";
+      }
+      ++it->second.received;
+      // A recording that is rejected already keeps no samples: a sender streaming 10^5-element
+      // sequences without an END must not grow this process.
+      if (it->second.problem.empty()) {
+        it->second.samples.push_back(e.state());
+      } else {
+        it->second.samples.clear();
+        it->second.samples.shrink_to_fit();
+      }
       break;
     case msg::DEMO_END:
       if (it == open_.end()) break;
@@ -96,22 +120,24 @@ std::vector<AssembledDemo> DemoAssembler::feed(const msg::DemoEvent& e) {
 msg::RobotState state_message(const std::string& robot_id, const Demonstration& demo,
                               std::size_t i, double time_offset, std::uint64_t sequence) {
   const auto r = static_cast<Eigen::Index>(i);
+  return state_message(robot_id, time_offset + demo.time[i], sequence,
+                       demo.position.row(r).transpose(), demo.velocity.row(r).transpose(),
+                       demo.pose.row(r).transpose());
+}
+
+msg::RobotState state_message(const std::string& robot_id, double stamp, std::uint64_t sequence,
+                              const Eigen::VectorXd& position, const Eigen::VectorXd& velocity,
+                              const Pose& pose) {
   msg::RobotState s;
   s.robot_id(robot_id);
-  s.stamp(time_offset + demo.time[i]);
+  s.stamp(stamp);
   s.sequence_number(sequence);
-  std::vector<double> q(static_cast<std::size_t>(demo.position.cols()));
-  std::vector<double> v(q.size());
-  for (std::size_t j = 0; j < q.size(); ++j) {
-    q[j] = demo.position(r, static_cast<Eigen::Index>(j));
-    v[j] = demo.velocity(r, static_cast<Eigen::Index>(j));
-  }
-  s.position(std::move(q));
-  s.velocity(std::move(v));
-  s.pose().x(demo.pose(r, 0));
-  s.pose().y(demo.pose(r, 1));
-  s.pose().z(demo.pose(r, 2));
-  s.pose().pitch(demo.pose(r, 3));
+  s.position(std::vector<double>(position.data(), position.data() + position.size()));
+  s.velocity(std::vector<double>(velocity.data(), velocity.data() + velocity.size()));
+  s.pose().x(pose[0]);
+  s.pose().y(pose[1]);
+  s.pose().z(pose[2]);
+  s.pose().pitch(pose[3]);
   return s;
 }
 

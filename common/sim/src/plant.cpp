@@ -99,13 +99,8 @@ const TruckMonitor& ExcavatorPlant::monitor() const {
 }
 
 PlantEvent ExcavatorPlant::step(const double* deflection) {
-  Eigen::VectorXd command = Eigen::VectorXd::Zero(q_.size());
-  for (std::size_t a = 0; a < pattern_->axes.size(); ++a) {
-    const StickAxis& ax = pattern_->axes[a];
-    const double d = std::clamp(deflection[a], -1.0, 1.0);
-    command[static_cast<Eigen::Index>(ax.joint)] +=
-        ax.sign * d * robot_.joints[ax.joint].max_velocity;
-  }
+  const Eigen::VectorXd command =
+      pattern_->joint_velocities(robot_.joints, {deflection, pattern_->axes.size()});
   // First-order lag, exact discretisation: the valve and the oil column do not respond at once.
   const double alpha =
       params_.hydraulic_lag > 0 ? 1.0 - std::exp(-dt_ / params_.hydraulic_lag) : 1.0;

@@ -20,17 +20,13 @@ enum Stream : std::uint64_t { kTask = 1, kSensor = 2 };
 
 std::vector<TaskObject> in_policy_order(const InstructionPolicy& policy,
                                         const std::vector<TaskObject>& objects) {
-  std::vector<TaskObject> out;
-  for (const std::string& name : policy.object_names) {
-    const auto it = std::find_if(objects.begin(), objects.end(),
-                                 [&](const TaskObject& o) { return o.name == name; });
-    if (it == objects.end()) {
-      throw std::invalid_argument("the rehearsal task has no object '" + name +
-                                  "' that the policy needs");
-    }
-    out.push_back(*it);
+  std::string missing;
+  std::optional<std::vector<TaskObject>> out = objects_in_policy_order(policy, objects, &missing);
+  if (!out) {
+    throw std::invalid_argument("the rehearsal task has no object '" + missing +
+                                "' that the policy needs");
   }
-  return out;
+  return std::move(*out);
 }
 
 double longest_expert_hold(const InstructionPolicy& policy) {

@@ -1,4 +1,5 @@
 #include "coteach/study/study_yaml.hpp"
+#include "coteach/io/input_file.hpp"
 #include "coteach/io/text_file.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -36,7 +37,7 @@ class Parser {
     const char* begin = text.data() + (!text.empty() && text.front() == '+');
     const auto r = std::from_chars(begin, text.data() + text.size(), v);
     if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !std::isfinite(v)) {
-      fail(line, field, "expected a finite number, found '" + text + "'");
+      fail(line, field, "expected a finite number, found '" + io::excerpt(text) + "'");
     }
     return v;
   }
@@ -116,6 +117,7 @@ StudyConfig parse_study_config(const std::string& text, const std::string& sourc
   Parser p(source_name);
   YAML::Node doc;
   try {
+    io::check_yaml_shape(text, source_name);
     doc = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     p.fail(e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "YAML syntax error: " + e.msg);
@@ -201,7 +203,7 @@ StudyConfig parse_study_config(const std::string& text, const std::string& sourc
 }
 
 StudyConfig load_study_config(const std::filesystem::path& path, const StudyConfig& defaults) {
-  return parse_study_config(io::read_text_file(path), path.string(), defaults);
+  return parse_study_config(io::read_text_file(path, io::InputKind::kConfig), path.string(), defaults);
 }
 
 }  // namespace coteach::study

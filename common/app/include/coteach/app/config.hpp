@@ -4,6 +4,7 @@
 // never silently falls back to a default.
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <deque>
 #include <filesystem>
 #include <optional>
@@ -15,6 +16,12 @@
 #include "coteach/io/error.hpp"
 
 namespace coteach::app {
+
+/// The rule of every "which ones" list in a configuration (datasets, robot_ids): an empty list
+/// selects every name, otherwise the names listed.
+inline bool selects(const std::vector<std::string>& list, const std::string& name) {
+  return list.empty() || std::find(list.begin(), list.end(), name) != list.end();
+}
 
 /// One YAML mapping plus where it came from. Not thread-safe (used while starting up).
 class ConfigMap {
@@ -44,6 +51,16 @@ class ConfigMap {
   /// Like optional_path, but a missing key is an error "missing required key (what)".
   void required_path(const std::string& key, std::filesystem::path& value,
                      const std::string& what);
+
+  /// Cross-checks of a path read from key (nothing happens for an empty path): it must be an
+  /// existing regular file (what: "robot description"), or a directory (a missing one is
+  /// accepted when may_be_missing: the service creates it). Throws io::InputError at key's line.
+  void check_file(const std::string& key, const std::filesystem::path& path,
+                  const std::string& what) const;
+  void check_directory(const std::string& key, const std::filesystem::path& path,
+                       const std::string& what, bool may_be_missing) const;
+  /// An integer value in [lo, hi] (the value is read with optional() first).
+  void check_range(const std::string& key, long long value, long long lo, long long hi) const;
 
   /// The nested mapping under key (an empty one when absent). Its keys are checked by its own
   /// finish(), which this finish() calls for every child taken.

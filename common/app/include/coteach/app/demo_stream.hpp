@@ -2,6 +2,7 @@
 // Demonstrations on the lossless demo streams (BEGIN, SAMPLEs, END): the messages of a recorded
 // demonstration, and their reassembly with a check that nothing was lost. Pure C++ on the message
 // types (no DDS entities); one thread.
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
@@ -22,6 +23,9 @@ struct AssembledDemo {
   Demonstration demo;     ///< name = demo_id; objects from the BEGIN marker
 };
 
+/// Most task objects a recording may name (a real task has a handful).
+inline constexpr std::size_t kMaxTaskObjects = 256;
+
 class DemoAssembler {
  public:
   explicit DemoAssembler(const RobotModel& robot) : robot_(robot) {}
@@ -33,7 +37,8 @@ class DemoAssembler {
  private:
   struct Open {
     std::string demo_id;
-    std::vector<msg::RobotState> samples;
+    std::vector<msg::RobotState> samples;  // none once there is a problem
+    std::uint64_t received = 0;            // SAMPLE events, kept or not
     std::string problem;
     std::vector<TaskObject> objects;
   };
@@ -47,12 +52,20 @@ class DemoAssembler {
 /// Sample i of demo as a wire message (stamp = time_offset + demo time) [s, rad, rad/s, m].
 msg::RobotState state_message(const std::string& robot_id, const Demonstration& demo,
                               std::size_t i, double time_offset, std::uint64_t sequence);
+/// A robot state sample as a wire message [s, rad, rad/s, m].
+msg::RobotState state_message(const std::string& robot_id, double stamp, std::uint64_t sequence,
+                              const Eigen::VectorXd& position, const Eigen::VectorXd& velocity,
+                              const Pose& pose);
 
 /// The BEGIN, SAMPLE ... SAMPLE, END events of demo, in order.
 std::vector<msg::DemoEvent> demo_events(const std::string& dataset, const std::string& robot_id,
                                         const std::string& demo_id, const Demonstration& demo);
 
-/// A file-name-safe version of a demo id (letters, digits, '-', '_', '.'; others become '_').
+/// Longest stem safe_file_stem returns [bytes].
+inline constexpr std::size_t kMaxFileStem = 128;
+
+/// A file-name-safe version of a demo id (letters, digits, '-', '_', '.'; others become '_'),
+/// cut to kMaxFileStem bytes.
 std::string safe_file_stem(const std::string& demo_id);
 
 }  // namespace coteach::app

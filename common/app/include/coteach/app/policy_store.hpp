@@ -1,7 +1,7 @@
 #pragma once
-// The model store: a directory holding every policy version ever published, one file per
-// version, written atomically and never overwritten (the trainer writes, the policy server reads
-// at start when no policy arrives over DDS).
+// The policy store (config key `model_store`): a directory holding every policy version ever
+// published, one file per version, written atomically and never overwritten (the trainer
+// writes, the policy server reads at start when no policy arrives over DDS).
 #include <cstdint>
 #include <filesystem>
 #include <string>

@@ -1,4 +1,4 @@
-#include "coteach/app/model_store.hpp"
+#include "coteach/app/policy_store.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -64,7 +64,7 @@ StoreEntry store_new_version(const std::filesystem::path& dir, const std::string
       continue;
     }
   }
-  throw std::runtime_error("model store " + dir.string() + ": no free version after 100 tries");
+  throw std::runtime_error("policy store " + dir.string() + ": no free version after 100 tries");
 }
 
 }  // namespace coteach::app

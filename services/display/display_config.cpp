@@ -1,0 +1,52 @@
+// The display's configuration file (docs/config.md, "coteach-display"): read and cross-checked.
+#include "coteach/io/robot_yaml.hpp"
+#include "display_node.hpp"
+
+namespace coteach::display {
+
+DisplayConfig load_display_config(const app::LaunchOptions& options) {
+  DisplayConfig c;
+  app::ConfigMap m = app::load_config(options, c.common, "display");
+  m.optional_path("snapshot_file", c.snapshot_file);
+  m.optional("snapshot_period_ms", c.snapshot_period_ms);
+  if (c.snapshot_period_ms < 10) m.fail("snapshot_period_ms", "must be >= 10");
+  m.optional_path("record_file", c.record_file);
+  m.optional("status_period_ms", c.status_period_ms);
+  if (c.status_period_ms < 10) m.fail("status_period_ms", "must be >= 10");
+  m.optional("http_enabled", c.http_enabled);
+  m.optional("http_bind", c.http.bind);
+  if (c.http.bind.empty()) m.fail("http_bind", "must not be empty (127.0.0.1 = this machine only)");
+  m.optional("http_port", c.http.port);
+  if (c.http.port < 0 || c.http.port > 65535) m.fail("http_port", "must be in [0, 65535]");
+  m.optional("http_threads", c.http.threads);
+  if (c.http.threads < 4 || c.http.threads > 256) m.fail("http_threads", "must be in [4, 256]");
+  m.optional("mode", c.mode);
+  if (c.mode != "bars" && c.mode != "circles" && c.mode != "none") {
+    m.fail("mode", "must be 'bars', 'circles' or 'none'");
+  }
+  m.required_path("robot", c.robot, "robot description file");
+  m.optional("pattern", c.pattern);
+  m.optional("robot_id", c.robot_id);
+  m.optional("match_band", c.match_band);
+  if (!(c.match_band > 0.0 && c.match_band <= 1.0)) m.fail("match_band", "must be in (0, 1]");
+  m.optional("deadzone", c.deadzone);
+  if (!(c.deadzone >= 0.0 && c.deadzone < 0.5)) m.fail("deadzone", "must be in [0, 0.5)");
+  m.optional("stale_periods", c.stale_periods);
+  if (c.stale_periods < 1) m.fail("stale_periods", "must be >= 1");
+  m.optional("update_rate_hz", c.update_rate_hz);
+  if (!(c.update_rate_hz >= 1.0 && c.update_rate_hz <= 100.0)) {
+    m.fail("update_rate_hz", "must be in [1, 100]");
+  }
+  m.optional("accept_browser_joystick", c.accept_browser_joystick);
+  m.optional("tool_name", c.tool_name);
+  if (c.tool_name.empty()) m.fail("tool_name", "must not be empty (the default is 'tool')");
+  m.check_file("robot", c.robot, "robot description");
+  const RobotModel robot = io::load_robot(c.robot);
+  if (robot.find_pattern(c.pattern) == nullptr) {
+    m.fail("pattern", "robot '" + robot.name + "' has no control pattern '" + c.pattern + "'");
+  }
+  m.finish();
+  return c;
+}
+
+}  // namespace coteach::display

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Line and branch coverage of common/ by the unit tier (docs/testing.md, "Coverage"), on demand.
-# Needs gcov (with g++) and lcov: `apt-get install lcov` (not in deploy/debian-packages.txt: no
-# test needs it). Builds a Coverage build (gcov instrumentation, CMAKE_BUILD_TYPE=Coverage) in
+# Needs gcov (with g++) and lcov, both installed by deploy/setup.sh (deploy/debian-packages.txt).
+# Builds a Coverage build (gcov instrumentation, CMAKE_BUILD_TYPE=Coverage) in
 # build-coverage/, runs `ctest -L unit`, and prints the lcov summary of common/ and the per-file
 # table; the filtered tracefile is build-coverage/coverage/common.info, an HTML report with
 # --html (build-coverage/coverage/html).
@@ -33,7 +33,7 @@ if [ "$core" = 1 ]; then
 fi
 build=${build:-$root/build-coverage}
 for tool in gcov lcov; do
-  command -v "$tool" >/dev/null || { echo "$0: $tool not found (apt-get install lcov)" >&2; exit 2; }
+  command -v "$tool" >/dev/null || { echo "$0: $tool not found (run deploy/setup.sh)" >&2; exit 2; }
 done
 unset ROS_DISCOVERY_SERVER FASTRTPS_DEFAULT_PROFILES_FILE
 options=(-DCMAKE_BUILD_TYPE=Coverage)

@@ -47,7 +47,7 @@
 #include "coteach/core/inference.hpp"
 #include "coteach/core/policy.hpp"
 #include "child_process.hpp"
-#include "coteach/app/demo_stream.hpp"
+#include "coteach/wire/demo_stream.hpp"
 #include "coteach/dds/endpoints.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
@@ -464,7 +464,7 @@ struct Workload {
 };
 
 msg::RobotState make_state(const Demonstration& demo, std::size_t i) {
-  return app::state_message(kRobotId, demo, i, 0.0, 0);
+  return wire::state_message(kRobotId, demo, i, 0.0, 0);
 }
 
 msg::PolicyModel policy_message(const Workload& w, std::uint64_t version) {

@@ -9,6 +9,8 @@ foreach(src IN LISTS unit_tests)
   add_executable(${name} ${src})
   if(name MATCHES "^test_core_")
     target_link_libraries(${name} PRIVATE coteach_core GTest::gtest_main)  # pure algorithms only
+  elseif(name MATCHES "^test_wire_")
+    target_link_libraries(${name} PRIVATE coteach_wire coteach_sim GTest::gtest_main)
   else()
     target_link_libraries(${name} PRIVATE coteach_sim coteach_io coteach_core GTest::gtest_main)
   endif()
@@ -45,7 +47,7 @@ set_tests_properties(dds.hostile_configs PROPERTIES LABELS dds TIMEOUT 120
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(WIRE_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(test_wire_hostile ${CMAKE_CURRENT_SOURCE_DIR}/dds/test_wire_hostile.cpp)
-target_link_libraries(test_wire_hostile PRIVATE coteach_app coteach_sim nlohmann_json::nlohmann_json
+target_link_libraries(test_wire_hostile PRIVATE coteach_app coteach_wire coteach_sim nlohmann_json::nlohmann_json
   PkgConfig::WIRE_HTTPLIB GTest::gtest_main)
 coteach_uses_service_binaries(test_wire_hostile)
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/tests/dds/run)

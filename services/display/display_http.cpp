@@ -95,6 +95,15 @@ DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layou
   s.set_payload_max_length(64 * 1024);
   s.set_tcp_nodelay(true);
 
+  serve_assets();
+  serve_api();
+  serve_events();
+  serve_joystick();
+  listen(config);
+}
+
+void DisplayHttpServer::serve_assets() {
+  httplib::Server& s = impl_->server;
   for (const WebAsset& a : web_assets()) {
     const std::string path(a.path);
     auto handler = [a](const httplib::Request&, httplib::Response& res) {
@@ -105,6 +114,10 @@ DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layou
     if (path == "/index.html") s.Get("/", handler);
   }
   s.Get("/favicon.ico", [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
+}
+
+void DisplayHttpServer::serve_api() {
+  httplib::Server& s = impl_->server;
   s.Get("/api/layout", [this](const httplib::Request&, httplib::Response& res) {
     ++requests_;
     no_store(res);
@@ -117,6 +130,10 @@ DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layou
     no_store(res);
     res.set_content(json_text(h, 2) + "\n", "application/json");
   });
+}
+
+void DisplayHttpServer::serve_events() {
+  httplib::Server& s = impl_->server;
   s.Get("/events", [this](const httplib::Request&, httplib::Response& res) {
     ++requests_;
     if (impl_->hub->closed()) return json_error(res, 503, "shutting down");
@@ -159,6 +176,10 @@ DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layou
         },
         [this](bool) { --streams_; });
   });
+}
+
+void DisplayHttpServer::serve_joystick() {
+  httplib::Server& s = impl_->server;
   s.Post("/api/joystick", [this](const httplib::Request& req, httplib::Response& res) {
     ++requests_;
     if (!impl_->joystick) {
@@ -172,7 +193,10 @@ DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layou
     if (!error.empty()) return json_error(res, 400, error);
     res.status = 204;
   });
+}
 
+void DisplayHttpServer::listen(const HttpConfig& config) {
+  httplib::Server& s = impl_->server;
   if (config.port == 0) {
     port_ = s.bind_to_any_port(config.bind);
     if (port_ < 0) throw std::runtime_error("http: cannot listen on " + config.bind + ":0");

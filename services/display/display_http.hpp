@@ -78,6 +78,12 @@ class DisplayHttpServer {
   std::uint64_t requests() const { return requests_.load(); }
 
  private:
+  void serve_assets();     // the page, its scripts and styles
+  void serve_api();        // /api/layout, /healthz
+  void serve_events();     // /events: the frame stream (server-sent events)
+  void serve_joystick();   // POST /api/joystick
+  void listen(const HttpConfig& config);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   int port_ = 0;

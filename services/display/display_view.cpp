@@ -236,8 +236,10 @@ bool direction_matches(double desired, double actual, const ViewOptions& o) {
   return std::abs(actual) > o.deadzone && (actual > 0) == (desired > 0);
 }
 
-Frame compute_frame(const Layout& layout, const FrameInput& in, const ViewOptions& o) {
-  Frame f;
+namespace {
+
+// Status, ages and whether the instruction guides: what the frame says before any axis.
+void fill_status(Frame& f, const FrameInput& in, const ViewOptions& o) {
   f.robot_id = in.robot_id;
   const msg::Instruction* ins = in.instruction;
   if (ins != nullptr) {
@@ -259,6 +261,11 @@ Frame compute_frame(const Layout& layout, const FrameInput& in, const ViewOption
     f.joystick_stale = !(in.joystick_age <= o.stale_after);
   }
   f.guidance = ins != nullptr && !f.instruction_stale && ins->status() == msg::INSTRUCTION_OK;
+}
+
+// Desired (from the instruction) and actual (from the joystick) deflection of every axis.
+void fill_axes(Frame& f, const Layout& layout, const FrameInput& in, const ViewOptions& o) {
+  const msg::Instruction* ins = in.instruction;
   std::vector<double> actual;
   if (in.joystick != nullptr && !f.joystick_stale) {
     actual = joystick_joint_fractions(layout, *in.joystick);
@@ -286,7 +293,10 @@ Frame compute_frame(const Layout& layout, const FrameInput& in, const ViewOption
     if (v.desired) v.desired_text = words(a, j, *v.desired, o.deadzone, true);
     if (v.actual) v.actual_text = words(a, j, *v.actual, o.deadzone, false);
   }
+}
 
+// One state per stick: none, unknown, match or mismatch of its axes' directions.
+void fill_sticks(Frame& f, const Layout& layout) {
   for (const StickLayout& s : layout.sticks) {
     StickView sv;
     sv.name = s.name;
@@ -304,18 +314,29 @@ Frame compute_frame(const Layout& layout, const FrameInput& in, const ViewOption
                              : StickState::kMismatch;
     f.sticks.push_back(std::move(sv));
   }
+}
 
-  if (f.guidance) {
-    f.plan_event = ins->plan_event();
-    const TargetView t = target_view(ins->target());
-    if (t.timed || t.subgoal >= 0) {
-      f.until_text = until_text(t, o.tool_name);
-      f.target = t;
-      f.next_primitive = ins->next_primitive();
-      const std::string next = primitive_words(layout, f.next_primitive);
-      if (!next.empty()) f.next_text = "then: " + next;
-    }
-  }
+// Where the instructed move ends ("until ..."), and what comes next.
+void fill_target(Frame& f, const Layout& layout, const msg::Instruction& instruction,
+                 const ViewOptions& o) {
+  f.plan_event = instruction.plan_event();
+  const TargetView t = target_view(instruction.target());
+  if (!t.timed && t.subgoal < 0) return;
+  f.until_text = until_text(t, o.tool_name);
+  f.target = t;
+  f.next_primitive = instruction.next_primitive();
+  const std::string next = primitive_words(layout, f.next_primitive);
+  if (!next.empty()) f.next_text = "then: " + next;
+}
+
+}  // namespace
+
+Frame compute_frame(const Layout& layout, const FrameInput& in, const ViewOptions& o) {
+  Frame f;
+  fill_status(f, in, o);
+  fill_axes(f, layout, in, o);
+  fill_sticks(f, layout);
+  if (f.guidance) fill_target(f, layout, *in.instruction, o);
   return f;
 }
 

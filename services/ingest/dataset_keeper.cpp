@@ -129,7 +129,7 @@ void DatasetKeeper::published(double stamp) {
   queue_.pop_front();
 }
 
-std::optional<std::string> DatasetKeeper::store(const app::AssembledDemo& a) {
+std::optional<std::string> DatasetKeeper::store(const wire::AssembledDemo& a) {
   const std::string name = "recording '" + io::excerpt(a.demo_id) + "' of robot '" +
                            io::excerpt(a.robot_id) + "'";
   if (!a.complete) {
@@ -139,7 +139,7 @@ std::optional<std::string> DatasetKeeper::store(const app::AssembledDemo& a) {
   io::ManifestDemo entry;
   entry.objects = a.demo.objects;
   // Never replace a recording: a repeated demo id gets a numbered file.
-  const std::string stem = app::safe_file_stem(a.robot_id + "_" + a.demo_id);
+  const std::string stem = wire::safe_file_stem(a.robot_id + "_" + a.demo_id);
   fs::path file = stem + ".csv";
   for (int n = 1; fs::exists(options_.dir / file); ++n) {
     file = stem + "-" + std::to_string(n) + ".csv";

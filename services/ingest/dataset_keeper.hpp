@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "coteach/app/demo_stream.hpp"
+#include "coteach/wire/demo_stream.hpp"
 #include "coteach/io/manifest.hpp"
 #include "journal.hpp"
 
@@ -66,7 +66,7 @@ class DatasetKeeper {
   /// Stores a recording (robot id + demo id name its file, never replacing one): an incomplete
   /// one, or one the dataset's own readers would reject, is refused and returns why; stored, it
   /// makes a new revision, which is queued ("new revision"). Throws on failing file I/O.
-  std::optional<std::string> store(const app::AssembledDemo& recording);
+  std::optional<std::string> store(const wire::AssembledDemo& recording);
 
   /// Re-reads the manifest when it changed on disk since it was last read; true when that made
   /// a new revision (queued). Throws when the changed manifest cannot be read (the current

@@ -6,7 +6,7 @@
 #include <utility>
 
 #include "coteach/app/status.hpp"
-#include "coteach/app/wire.hpp"
+#include "coteach/wire/training.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/input_file.hpp"
@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 IngestNode::IngestNode(IngestConfig config)
     : config_(std::move(config)),
       keeper_({config_.dataset_dir, config_.dataset, config_.robot, config_.journal}),
-      assembler_(std::make_unique<app::DemoAssembler>(keeper_.robot())) {
+      assembler_(std::make_unique<wire::DemoAssembler>(keeper_.robot())) {
   participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
   auto& p = *participant_;
   app::ServiceLoopOptions loop;
@@ -64,7 +64,7 @@ void IngestNode::announce() {
     d.demo_id(listed[i].id);
     d.sample_count(listed[i].samples);
     d.content_hash(listed[i].sha256);
-    d.objects(app::objects_message(data.demos[i].objects));
+    d.objects(wire::objects_message(data.demos[i].objects));
     demos.push_back(std::move(d));
   }
   a.demos(std::move(demos));
@@ -111,7 +111,7 @@ void IngestNode::serve_some() {
     const PublishJob& job = keeper_.queue().front();
     if (in_flight_job_ != job.serial) {  // a new job (a new revision supersedes the old one's)
       const Demonstration& demo = keeper_.data()->demos[job.demo];
-      in_flight_ = app::demo_events(config_.dataset, keeper_.data()->robot.name, demo.name, demo);
+      in_flight_ = wire::demo_events(config_.dataset, keeper_.data()->robot.name, demo.name, demo);
       for (auto& e : in_flight_) e.dataset_revision(keeper_.revision());
       in_flight_job_ = job.serial;
       in_flight_next_ = 0;
@@ -147,7 +147,7 @@ void IngestNode::take_recordings() {
     auto e = recording_in_->try_take();
     if (!e) break;
     if (!app::selects(config_.robot_ids, e->robot_id())) continue;
-    for (app::AssembledDemo& a : assembler_->feed(*e)) {
+    for (wire::AssembledDemo& a : assembler_->feed(*e)) {
       try {
         if (const auto refused = keeper_.store(a)) {
           loop_->error(*refused);

@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "coteach/app/application.hpp"
-#include "coteach/app/demo_stream.hpp"
+#include "coteach/wire/demo_stream.hpp"
 #include "coteach/app/service_loop.hpp"
 #include "coteach/dds/endpoints.hpp"
 #include "coteach/msg/DatasetPubSubTypes.h"
@@ -63,7 +63,7 @@ class IngestNode : public app::Application {
 
   IngestConfig config_;
   DatasetKeeper keeper_;
-  std::unique_ptr<app::DemoAssembler> assembler_;
+  std::unique_ptr<wire::DemoAssembler> assembler_;
 
   dds::Clock::time_point started_{};  // run() began: the stream's wait for a first reader
   std::optional<dds::Clock::time_point> first_match_;  // a demo reader first matched

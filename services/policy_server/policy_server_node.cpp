@@ -2,7 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "coteach/app/wire.hpp"
+#include "coteach/wire/training.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/input_file.hpp"
@@ -145,7 +145,7 @@ void PolicyServerNode::check_store() {
 
 void PolicyServerNode::serve_live_locked() {
   while (auto t = task_in_->try_take()) {
-    sessions_.configure(t->robot_id(), t->revision(), app::objects_from_message(t->objects()));
+    sessions_.configure(t->robot_id(), t->revision(), wire::objects_from_message(t->objects()));
   }
   while (auto d = state_in_->take_deadline_missed()) {
     if (auto a = sessions_.silence(d->robot_id())) {

@@ -20,7 +20,7 @@ bool DatasetCollector::announce(const msg::DatasetAnnouncement& a) {
   return true;
 }
 
-bool DatasetCollector::add(app::AssembledDemo demo, std::uint64_t revision, std::string* why) {
+bool DatasetCollector::add(wire::AssembledDemo demo, std::uint64_t revision, std::string* why) {
   auto fail = [&](std::string text) {
     if (why) *why = std::move(text);
     return false;

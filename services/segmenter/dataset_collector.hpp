@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "coteach/app/demo_stream.hpp"
+#include "coteach/wire/demo_stream.hpp"
 #include "coteach/core/demonstration.hpp"
 #include "coteach/core/robot.hpp"
 #include "coteach/msg/Dataset.h"
@@ -19,7 +19,7 @@ class DatasetCollector {
   /// A newer revision replaces the older one (its demos are dropped); returns true if taken.
   bool announce(const msg::DatasetAnnouncement& a);
   /// Keeps a complete demo of the current revision; returns false (and why) otherwise.
-  bool add(app::AssembledDemo demo, std::uint64_t revision, std::string* why);
+  bool add(wire::AssembledDemo demo, std::uint64_t revision, std::string* why);
   bool has_announcement() const { return announcement_.has_value(); }
   const msg::DatasetAnnouncement& announcement() const { return *announcement_; }
   const RobotModel& robot() const { return robot_; }

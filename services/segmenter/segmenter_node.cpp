@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <chrono>
 
-#include "coteach/app/wire.hpp"
+#include "coteach/wire/training.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/params_yaml.hpp"
@@ -59,7 +59,7 @@ void SegmenterNode::on_announcement(const msg::DatasetAnnouncement& a) {
     loop_->error(e.what());
     return;
   }
-  d.assembler = std::make_unique<app::DemoAssembler>(d.collector.robot());
+  d.assembler = std::make_unique<wire::DemoAssembler>(d.collector.robot());
   d.last_activity = dds::Clock::now();
   spdlog::info("dataset '{}' revision {}: {} demos announced", a.dataset(), a.revision(),
                a.demos().size());
@@ -71,7 +71,7 @@ void SegmenterNode::on_event(const msg::DemoEvent& e) {
   Dataset& d = it->second;
   d.last_activity = dds::Clock::now();
   if (e.kind() == msg::DEMO_SAMPLE) ++loop_->counter("samples_received");
-  for (app::AssembledDemo& a : d.assembler->feed(e)) {
+  for (wire::AssembledDemo& a : d.assembler->feed(e)) {
     const std::string id = a.demo_id;
     std::string why;
     if (d.collector.add(std::move(a), e.dataset_revision(), &why)) {
@@ -92,14 +92,14 @@ void SegmenterNode::segment_and_publish(const std::string& name, Dataset& d) {
     const SegmentationModel model = fit_segmentation(robot, demos, params_.segmentation);
     ++revision_;
     const msg::SegmentationModel wire =
-        app::model_message(model, robot, name, a.revision(), revision_);
+        wire::model_message(model, robot, name, a.revision(), revision_);
     std::size_t count = 0;
     // Segments first, model last: a trainer that has the model of a revision then finds every
     // demo's segments already on their way.
     for (std::size_t i = 0; i < demos.size(); ++i) {
       const SegmentedDemo s = segment_for_training(model, demos[i], i);
       count += s.segments.size();
-      if (!segments_out_->write_reliably(app::segments_message(s, robot.dof(), name, a.revision(),
+      if (!segments_out_->write_reliably(wire::segments_message(s, robot.dof(), name, a.revision(),
                                                                revision_, wire.model_hash(), i),
                                          5s)) {
         throw std::runtime_error("segments of " + demos[i].name + " not accepted by DDS");

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "coteach/app/application.hpp"
-#include "coteach/app/demo_stream.hpp"
+#include "coteach/wire/demo_stream.hpp"
 #include "coteach/app/service_loop.hpp"
 #include "dataset_collector.hpp"
 #include "coteach/core/policy.hpp"
@@ -44,7 +44,7 @@ class SegmenterNode : public app::Application {
  private:
   struct Dataset {
     DatasetCollector collector;
-    std::unique_ptr<app::DemoAssembler> assembler;
+    std::unique_ptr<wire::DemoAssembler> assembler;
     std::uint64_t done_revision = 0;  ///< published for this revision
     dds::Clock::time_point last_activity{};
   };

@@ -5,12 +5,13 @@
 #include <algorithm>
 #include <chrono>
 
-#include "coteach/app/demo_stream.hpp"
-#include "coteach/app/wire.hpp"
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/atomic_file.hpp"
 #include "coteach/sim/excavator_sim.hpp"
+#include "coteach/wire/demo_stream.hpp"
+#include "coteach/wire/serving.hpp"
+#include "coteach/wire/training.hpp"
 
 namespace coteach::sim_node {
 namespace {
@@ -182,7 +183,7 @@ sim::OperatorInput SimNode::take_input() {
 
 void SimNode::emit(const sim::OperatorSample& s) {
   msg::RobotState state =
-      app::state_message(config_.robot_id, s.stamp, sequence_++, s.position, s.velocity, s.pose);
+      wire::state_message(config_.robot_id, s.stamp, sequence_++, s.position, s.velocity, s.pose);
   state.joystick(s.sticks);  // what the operator does with the sticks (limits stop joints)
   state_out_->write(state);
   ++loop_->counter("states_sent");
@@ -214,11 +215,8 @@ void SimNode::write_summary() {
 }
 
 void SimNode::publish_task(const sim::Episode& episode) {
-  msg::TaskConfig t;
-  t.robot_id(config_.robot_id);
-  t.stamp(app::wall_time());
-  t.revision(++revision_);
-  t.objects(app::objects_message(episode.objects));
+  const msg::TaskConfig t =
+      wire::task_message(config_.robot_id, ++revision_, episode.objects, app::wall_time());
   if (task_out_->write(t) != ReturnCode_t::RETCODE_OK) {
     spdlog::warn("task configuration revision {} not accepted by DDS", revision_);
   }
@@ -236,7 +234,7 @@ void SimNode::publish_demo_event(msg::DemoEventKind kind, std::uint64_t count,
   e.kind(kind);
   e.sample_count(count);
   if (state != nullptr) e.state(*state);
-  if (kind == msg::DEMO_BEGIN) e.objects(app::objects_message(episode_->objects));
+  if (kind == msg::DEMO_BEGIN) e.objects(wire::objects_message(episode_->objects));
   // Lossless: retry while the reader's history is full rather than drop the sample.
   if (!demo_out_->write_reliably(e, 5000ms)) {
     ++loop_->counter("demo_events_failed");

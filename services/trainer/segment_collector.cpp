@@ -1,6 +1,6 @@
 #include "segment_collector.hpp"
 
-#include "coteach/app/wire.hpp"
+#include "coteach/wire/training.hpp"
 #include "coteach/io/error.hpp"
 #include "coteach/io/policy_yaml.hpp"
 #include "coteach/io/robot_yaml.hpp"
@@ -52,7 +52,7 @@ TrainedText SegmentCollector::train(const PolicyParams& params) const {
   if (hash != announcement_->robot_hash()) {
     throw std::invalid_argument("robot description does not match its robot_hash");
   }
-  const SegmentationModel model = app::model_from_message(*model_, robot);
+  const SegmentationModel model = wire::model_from_message(*model_, robot);
   std::vector<SegmentedDemo> demos;
   for (const auto& d : announcement_->demos()) {
     const msg::DemoSegments& m = segments_.at(d.demo_id());
@@ -61,7 +61,7 @@ TrainedText SegmentCollector::train(const PolicyParams& params) const {
                                   std::to_string(m.sample_count()) + " samples, the dataset " +
                                   std::to_string(d.sample_count()));
     }
-    demos.push_back(app::segmented_from_message(m, robot.dof()));
+    demos.push_back(wire::segmented_from_message(m, robot.dof()));
   }
   InstructionPolicy policy = train_policy_from_segments(robot, model, demos, params);
   policy.robot_hash = hash;

@@ -10,6 +10,7 @@
 #include "coteach/io/policy_yaml.hpp"
 #include "coteach/io/robot_yaml.hpp"
 #include "coteach/io/text_file.hpp"
+#include "coteach/wire/serving.hpp"
 
 namespace coteach::trainer {
 
@@ -51,13 +52,8 @@ TrainerNode::~TrainerNode() {
 
 void TrainerNode::publish(const app::StoreEntry& entry, const std::string& robot_name,
                           const std::string& text) {
-  msg::PolicyModel m;
-  m.robot_name(robot_name);
-  m.version(entry.version);
-  m.content_hash(io::policy_text_hash(text));
-  m.stamp(app::wall_time());
-  m.producer(config_.common.name);
-  m.text(text);
+  const msg::PolicyModel m =
+      wire::policy_message(robot_name, entry.version, text, config_.common.name, app::wall_time());
   if (!policy_out_->write_reliably(m, 5s)) {
     loop_->error("version " + std::to_string(entry.version) + " not accepted by DDS");
     return;

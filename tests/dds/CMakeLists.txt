@@ -23,13 +23,6 @@ target_link_libraries(test_app_config PRIVATE coteach_app GTest::gtest_main)
 gtest_discover_tests(test_app_config WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 
-# The wire form of the segmentation model and its hash check: pure conversions, no DDS traffic,
-# so part of the unit tier.
-add_executable(test_app_wire test_app_wire.cpp)
-target_link_libraries(test_app_wire PRIVATE coteach_app GTest::gtest_main)
-gtest_discover_tests(test_app_wire WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
-  PROPERTIES LABELS unit TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
-
 # Pure hot-swap logic: no DDS traffic, but kept with the service's other tests.
 add_executable(test_policy_switch test_policy_switch.cpp)
 target_link_libraries(test_policy_switch PRIVATE coteach_policy_server coteach_sim
@@ -68,7 +61,7 @@ gtest_discover_tests(test_bench_services WORKING_DIRECTORY ${dds_test_dir}
 
 # Bench: the training pipeline (ingest, segmenter, trainer) against offline training, kill -9.
 add_executable(test_bench_pipeline test_bench_pipeline.cpp)
-target_link_libraries(test_bench_pipeline PRIVATE coteach_app coteach_sim GTest::gtest_main)
+target_link_libraries(test_bench_pipeline PRIVATE coteach_app coteach_wire coteach_sim GTest::gtest_main)
 coteach_uses_service_binaries(test_bench_pipeline)
 gtest_discover_tests(test_bench_pipeline WORKING_DIRECTORY ${dds_test_dir}
   DISCOVERY_TIMEOUT 30
@@ -91,11 +84,17 @@ target_link_libraries(test_segment_collector PRIVATE coteach_trainer coteach_sim
 gtest_discover_tests(test_segment_collector WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS unit TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 
-add_executable(test_service_cores test_service_cores.cpp)
-target_link_libraries(test_service_cores PRIVATE coteach_policy_server coteach_ingest
-  coteach_display coteach_sim GTest::gtest_main)
-gtest_discover_tests(test_service_cores WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
-  PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+# Pure parts of the services, one file per source unit: no DDS traffic.
+foreach(pair IN ITEMS "test_display_model:coteach_display" "test_instruction_wire:coteach_policy_server"
+                      "test_policy_store:coteach_app" "test_ingest_journal:coteach_ingest")
+  string(REPLACE ":" ";" pair "${pair}")
+  list(GET pair 0 name)
+  list(GET pair 1 lib)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${lib} coteach_sim GTest::gtest_main)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+    PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+endforeach()
 
 # Leak detector: the loopback round trip and a real policy-server + simulator bench, run in a
 # private network namespace; not one packet may leave through its non-loopback interface.

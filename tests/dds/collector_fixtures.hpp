@@ -1,7 +1,7 @@
 #pragma once
 // A small simulated dataset as the segmenter and trainer receive it: its announcement and its
 // demos as assembled from the stream.
-#include "coteach/app/demo_stream.hpp"
+#include "coteach/wire/demo_stream.hpp"
 #include "coteach/io/robot_yaml.hpp"
 #include "coteach/msg/Dataset.h"
 #include "coteach/sim/excavator_sim.hpp"
@@ -38,8 +38,8 @@ struct CollectorDataset {
     a.demos(list);
     return a;
   }
-  app::AssembledDemo assembled(std::size_t i) const {
-    app::AssembledDemo a;
+  wire::AssembledDemo assembled(std::size_t i) const {
+    wire::AssembledDemo a;
     a.dataset = "data";
     a.demo_id = demos[i].name;
     a.complete = true;

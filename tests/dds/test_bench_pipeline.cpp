@@ -18,6 +18,7 @@
 #include "coteach/msg/PolicyModelPubSubTypes.h"
 #include "coteach/msg/RobotStatePubSubTypes.h"
 #include "coteach/msg/TaskConfigPubSubTypes.h"
+#include "coteach/wire/serving.hpp"
 #include "policy_fixtures.hpp"
 
 namespace coteach::test {
@@ -365,13 +366,7 @@ TEST_F(PipelineTest, PolicyForAnotherRobotIsRejectedOnTheWire) {
   ASSERT_TRUE(models.wait_for_matched(1, 10s));
   auto message = [](const std::string& robot_name, std::uint64_t version,
                     const std::string& text) {
-    msg::PolicyModel m;
-    m.robot_name(robot_name);
-    m.version(version);
-    m.content_hash(io::policy_text_hash(text));
-    m.producer("bench");
-    m.text(text);
-    return m;
+    return wire::policy_message(robot_name, version, text, "bench", 0.0);
   };
   // Same name as this robot, trained for the wheel loader: rejected, version 1 keeps serving.
   ASSERT_TRUE(models.write_reliably(message(robot_.name, 2, other.text), 5s));

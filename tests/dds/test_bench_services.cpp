@@ -31,6 +31,8 @@
 #include "coteach/msg/StatusPubSubTypes.h"
 #include "coteach/msg/TaskConfigPubSubTypes.h"
 #include "coteach/sim/dataset_writer.hpp"
+#include "coteach/wire/demo_stream.hpp"
+#include "coteach/wire/serving.hpp"
 #include "policy_fixtures.hpp"
 #include "policy_switch.hpp"
 #include "sim_node.hpp"
@@ -220,14 +222,7 @@ TEST_F(BenchTest, InstructionsEqualOfflineInstructor) {
 
 msg::PolicyModel policy_message(const RobotModel& robot, std::uint64_t version,
                                 const std::string& text) {
-  msg::PolicyModel m;
-  m.robot_name(robot.name);
-  m.version(version);
-  m.content_hash(io::policy_text_hash(text));
-  m.stamp(0.0);
-  m.producer("bench");
-  m.text(text);
-  return m;
+  return wire::policy_message(robot.name, version, text, "bench", 0.0);
 }
 
 TEST_F(BenchTest, HotSwapRejectRollbackAndLateJoiner) {
@@ -503,20 +498,10 @@ TEST_F(BenchTest, PolicyServerReportsNoTaskAndStaleState) {
   std::uint64_t seq = 0;
   auto send = [&](std::size_t n) {
     for (std::size_t k = 0; k < n; ++k, ++seq) {
-      msg::RobotState st;
-      st.robot_id("r7");
-      st.stamp(0.04 * static_cast<double>(seq));
-      st.sequence_number(seq);
       const auto i = static_cast<Eigen::Index>(seq % demo.size());
-      st.position(std::vector<double>(demo.position.row(i).data(),
-                                      demo.position.row(i).data() + 4));
-      std::vector<double> v(4);
-      for (Eigen::Index j = 0; j < 4; ++j) v[static_cast<std::size_t>(j)] = demo.velocity(i, j);
-      st.velocity(v);
-      st.pose().x(demo.pose(i, 0));
-      st.pose().y(demo.pose(i, 1));
-      st.pose().z(demo.pose(i, 2));
-      st.pose().pitch(demo.pose(i, 3));
+      const msg::RobotState st = wire::state_message(
+          "r7", 0.04 * static_cast<double>(seq), seq, demo.position.row(i).transpose(),
+          demo.velocity.row(i).transpose(), demo.pose.row(i).transpose());
       ASSERT_EQ(states.write(st), ReturnCode_t::RETCODE_OK);
       std::this_thread::sleep_for(40ms);  // the robot's 25 Hz
     }
@@ -530,17 +515,9 @@ TEST_F(BenchTest, PolicyServerReportsNoTaskAndStaleState) {
     return false;
   };
   auto task = [&](const std::vector<std::string>& names, std::uint64_t revision) {
-    msg::TaskConfig t;
-    t.robot_id("r7");
-    t.revision(revision);
-    std::vector<msg::TaskObject> objects;
-    for (const auto& name : names) {
-      msg::TaskObject o;
-      o.name(name);
-      o.position({0.5, 0.1, 0.0});
-      objects.push_back(o);
-    }
-    t.objects(objects);
+    std::vector<TaskObject> objects;
+    for (const auto& name : names) objects.push_back({name, Eigen::Vector3d(0.5, 0.1, 0.0)});
+    const msg::TaskConfig t = wire::task_message("r7", revision, objects, 0.0);
     ASSERT_EQ(tasks.write(t), ReturnCode_t::RETCODE_OK);
     ASSERT_TRUE(tasks.wait_for_acknowledgments(2s));
   };

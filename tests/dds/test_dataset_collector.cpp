@@ -18,7 +18,7 @@ TEST(DatasetCollector, HoldsTheCurrentRevisionsDemosInAnnouncementOrder) {
   std::string why;
   EXPECT_FALSE(c.add(data.assembled(1), 2, &why));
   EXPECT_NE(why.find("revision 2, current 1"), std::string::npos) << why;
-  app::AssembledDemo cut = data.assembled(0);
+  wire::AssembledDemo cut = data.assembled(0);
   cut.demo.time.pop_back();
   cut.demo.position.conservativeResize(cut.demo.position.rows() - 1, Eigen::NoChange);
   EXPECT_FALSE(c.add(cut, 1, &why)) << "a demo shorter than announced";

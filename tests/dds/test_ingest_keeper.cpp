@@ -37,7 +37,7 @@ class DatasetKeeperTest : public ::testing::Test {
     return {dir(), "data", with_robot ? robot_file_ : fs::path(), dir() / "journal.jsonl"};
   }
   fs::path dir() const { return tmp_.path() / "data"; }
-  app::AssembledDemo recording(const std::string& id) const {
+  wire::AssembledDemo recording(const std::string& id) const {
     return {"", "r1", id, true, "", demo_};
   }
 
@@ -91,13 +91,13 @@ TEST_F(DatasetKeeperTest, StoredRecordingsMakeRevisionsThatSurviveARestart) {
 
 TEST_F(DatasetKeeperTest, RecordingsTheDatasetsReadersWouldRejectAreRefused) {
   DatasetKeeper k(options());
-  app::AssembledDemo torn = recording("torn");
+  wire::AssembledDemo torn = recording("torn");
   torn.complete = false;
   torn.problem = "END missing";
   const auto why = k.store(torn);
   ASSERT_TRUE(why.has_value());
   EXPECT_EQ(*why, "recording 'torn' of robot 'r1' rejected: END missing");
-  app::AssembledDemo nan = recording("nan");
+  wire::AssembledDemo nan = recording("nan");
   nan.demo.velocity(1, 0) = std::numeric_limits<double>::quiet_NaN();
   ASSERT_TRUE(k.store(nan).has_value());
   EXPECT_EQ(k.counters().at("recordings_rejected"), 2u);

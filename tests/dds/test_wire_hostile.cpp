@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "bench_fixture.hpp"
-#include "coteach/app/demo_stream.hpp"
+#include "coteach/wire/demo_stream.hpp"
 #include "coteach/app/policy_store.hpp"
-#include "coteach/app/wire.hpp"
+#include "coteach/wire/training.hpp"
 #include "coteach/core/inference.hpp"
 #include "coteach/dds/endpoints.hpp"
 #include "coteach/dds/qos.hpp"
@@ -148,12 +148,12 @@ TEST_F(WireHostileTest, PolicyServerKeepsServing) {
       return counter(s, "task_configs") >= tasks_seen;
     })) << last_counters();
   };
-  const std::vector<msg::TaskObject> objects = app::objects_message(demo.objects);
+  const std::vector<msg::TaskObject> objects = wire::objects_message(demo.objects);
 
   std::uint64_t sequence = 0;
   std::size_t sample = 0;  // next demo sample to send for sim1: stamps increase
   auto valid_state = [&](const std::string& robot_id) {
-    return app::state_message(robot_id, demo, std::min(sample++, demo.size() - 1), 0.0,
+    return wire::state_message(robot_id, demo, std::min(sample++, demo.size() - 1), 0.0,
                               sequence++);
   };
   // Sends one state and waits (bounded) for the instruction answering it. The live state is
@@ -292,7 +292,7 @@ TEST_F(WireHostileTest, PolicyServerKeepsServing) {
   };
   for (const auto& [robot_id, objs] : task_cases) {
     publish_task(robot_id, objs);
-    msg::RobotState s = app::state_message(robot_id, demo, 0, 0.0, sequence++);
+    msg::RobotState s = wire::state_message(robot_id, demo, 0, 0.0, sequence++);
     const auto got = answer(s);
     ASSERT_TRUE(got.has_value()) << robot_id << log_of("ps");
     EXPECT_EQ(got->status(), msg::INSTRUCTION_NO_TASK) << robot_id;
@@ -303,7 +303,7 @@ TEST_F(WireHostileTest, PolicyServerKeepsServing) {
   // 10^5 extra objects besides the ones the policy needs: served.
   publish_task("task_many", many_objects);
   {
-    const auto got = answer(app::state_message("task_many", demo, 0, 0.0, sequence++));
+    const auto got = answer(wire::state_message("task_many", demo, 0, 0.0, sequence++));
     ASSERT_TRUE(got.has_value()) << log_of("ps");
     EXPECT_EQ(got->status(), msg::INSTRUCTION_OK);
   }
@@ -376,7 +376,7 @@ TEST_F(WireHostileTest, PolicyServerKeepsServing) {
   ASSERT_TRUE(ordered.has_value());
   offline.reset(*ordered);
   for (std::size_t i = 0; i < 30; ++i) {
-    const auto got = answer(app::state_message("probe", demo, i, 0.0, sequence++));
+    const auto got = answer(wire::state_message("probe", demo, i, 0.0, sequence++));
     ASSERT_TRUE(got.has_value()) << "probe sample " << i;
     ASSERT_EQ(got->status(), msg::INSTRUCTION_OK) << "probe sample " << i;
     const Instruction& want = offline.step(
@@ -440,7 +440,7 @@ TEST_F(WireHostileTest, IngestKeepsRecording) {
   };
   auto events = [&](const std::string& robot_id, const std::string& demo_id,
                     const Demonstration& d = Demonstration{}) {
-    return app::demo_events("", robot_id, demo_id, d.size() ? d : demo);
+    return wire::demo_events("", robot_id, demo_id, d.size() ? d : demo);
   };
   // The first `samples` samples only (each event carries the demo id: a 1 MiB id makes every
   // event 1 MiB).

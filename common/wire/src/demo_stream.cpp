@@ -1,9 +1,9 @@
-#include "coteach/app/demo_stream.hpp"
+#include "coteach/wire/demo_stream.hpp"
 
-#include "coteach/app/wire.hpp"
+#include "coteach/wire/training.hpp"
 #include "coteach/io/input_file.hpp"
 
-namespace coteach::app {
+namespace coteach::wire {
 
 std::string safe_file_stem(const std::string& id) {
   // Cut well below the file systems' 255-byte names, leaving room for "-N.csv".
@@ -166,4 +166,4 @@ std::vector<msg::DemoEvent> demo_events(const std::string& dataset, const std::s
   return out;
 }
 
-}  // namespace coteach::app
+}  // namespace coteach::wire

@@ -1,4 +1,4 @@
-// The wire form of the segmentation model (coteach/app/wire.hpp): what the segmenter publishes
+// The wire form of the segmentation model (coteach/wire/training.hpp): what the segmenter publishes
 // and the trainer accepts only when the hash it carries matches its numbers. Pure conversions on
 // the message types, no DDS traffic.
 #include <gtest/gtest.h>
@@ -7,10 +7,10 @@
 #include <functional>
 #include <limits>
 
-#include "../unit/core_fixtures.hpp"
-#include "coteach/app/wire.hpp"
+#include "core_fixtures.hpp"
+#include "coteach/wire/training.hpp"
 
-namespace coteach::app {
+namespace coteach::wire {
 namespace {
 
 // Hand-made: joint 0 moved both ways, joint 1 never moved negatively (synthetic class).
@@ -121,4 +121,4 @@ TEST(WireModel, RejectsAModelThatDoesNotFitTheRobot) {
 }
 
 }  // namespace
-}  // namespace coteach::app
+}  // namespace coteach::wire

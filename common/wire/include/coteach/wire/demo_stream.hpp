@@ -12,7 +12,7 @@
 #include "coteach/core/robot.hpp"
 #include "coteach/msg/RobotState.h"
 
-namespace coteach::app {
+namespace coteach::wire {
 
 struct AssembledDemo {
   std::string dataset;    ///< empty on a robot's recording stream
@@ -68,4 +68,4 @@ inline constexpr std::size_t kMaxFileStem = 128;
 /// cut to kMaxFileStem bytes.
 std::string safe_file_stem(const std::string& demo_id);
 
-}  // namespace coteach::app
+}  // namespace coteach::wire

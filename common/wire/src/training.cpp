@@ -1,4 +1,4 @@
-#include "coteach/app/wire.hpp"
+#include "coteach/wire/training.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "coteach/io/hash.hpp"
 
-namespace coteach::app {
+namespace coteach::wire {
 namespace {
 
 void append(std::string& out, double v) {
@@ -216,4 +216,4 @@ SegmentedDemo segmented_from_message(const msg::DemoSegments& m, std::size_t dof
   return d;
 }
 
-}  // namespace coteach::app
+}  // namespace coteach::wire

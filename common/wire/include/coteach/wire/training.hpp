@@ -12,7 +12,7 @@
 #include "coteach/msg/Dataset.h"
 #include "coteach/msg/Segments.h"
 
-namespace coteach::app {
+namespace coteach::wire {
 
 std::vector<msg::TaskObject> objects_message(const std::vector<TaskObject>& objects);
 std::vector<TaskObject> objects_from_message(const std::vector<msg::TaskObject>& objects);
@@ -36,4 +36,4 @@ msg::DemoSegments segments_message(const SegmentedDemo& demo, std::size_t dof,
 /// of a dof-joint robot (primitive strings, vector sizes, sample ranges).
 SegmentedDemo segmented_from_message(const msg::DemoSegments& m, std::size_t dof);
 
-}  // namespace coteach::app
+}  // namespace coteach::wire

@@ -38,25 +38,22 @@ DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_ite
   return dp_means(points, lambda, max_iterations, Eigen::VectorXd::Zero(points.cols()));
 }
 
-DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_iterations,
-                       const Eigen::VectorXd& periods) {
-  if (!(lambda > 0.0)) throw std::invalid_argument("DP-means lambda must be > 0");
-  if (periods.size() != points.cols()) {
-    throw std::invalid_argument("DP-means needs one period per column (0 = not periodic)");
+namespace {
+
+// The points being clustered, with their periodic axes (docs/algorithms.md §2).
+struct PointSet {
+  const Eigen::MatrixXd& points;
+  const Eigen::VectorXd& periods;  // per column; 0 = not periodic
+  bool periodic = false;           // any column periodic
+  Eigen::Index n = 0, d = 0;
+
+  PointSet(const Eigen::MatrixXd& p, const Eigen::VectorXd& per)
+      : points(p), periods(per), n(p.rows()), d(p.cols()) {
+    for (Eigen::Index c = 0; c < d; ++c) periodic = periodic || periods[c] > 0.0;
   }
-  DpMeansResult r;
-  const Eigen::Index n = points.rows();
-  const Eigen::Index d = points.cols();
-  r.labels.assign(static_cast<std::size_t>(n), -1);
-  if (n == 0) {
-    r.centers.resize(0, d);
-    r.converged = true;
-    return r;
-  }
-  bool periodic = false;
-  for (Eigen::Index c = 0; c < d; ++c) periodic = periodic || periods[c] > 0.0;
-  // Squared distance of a point to a centre, periodic axes wrapped to within half a period.
-  auto distance2 = [&](Eigen::Index i, const Eigen::VectorXd& center) {
+
+  // Squared distance of point i to a centre, periodic axes wrapped to within half a period.
+  double distance2(Eigen::Index i, const Eigen::VectorXd& center) const {
     if (!periodic) return (points.row(i).transpose() - center).squaredNorm();
     double d2 = 0.0;
     for (Eigen::Index c = 0; c < d; ++c) {
@@ -64,9 +61,11 @@ DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_ite
       d2 += x * x;
     }
     return d2;
-  };
-  // Means of the members of every cluster (periodic axes: periodic_mean).
-  auto means = [&](const std::vector<int>& labels, std::size_t k) {
+  }
+
+  // Means of the members of every cluster (periodic axes: periodic_mean), and member counts.
+  std::pair<std::vector<Eigen::VectorXd>, std::vector<std::size_t>> means(
+      const std::vector<int>& labels, std::size_t k) const {
     std::vector<Eigen::VectorXd> sums(k, Eigen::VectorXd::Zero(d));
     std::vector<std::size_t> counts(k, 0);
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -87,14 +86,12 @@ DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_ite
       for (std::size_t l = 0; l < k; ++l) sums[l][c] = periodic_mean(values[l], periods[c]);
     }
     return std::make_pair(sums, counts);
-  };
-  std::vector<Eigen::VectorXd> centers{points.colwise().mean().transpose()};
-  if (periodic) centers.front() = means(std::vector<int>(static_cast<std::size_t>(n), 0), 1).first[0];
-  std::vector<int> previous;
-  for (int it = 0; it < max_iterations; ++it) {
-    r.iterations = it + 1;
-    // Assignment in fixed point order; a point farther than sqrt(lambda) from every centre opens a
-    // new cluster at itself, which later points of the same pass can join.
+  }
+
+  // One assignment pass in fixed point order; a point farther than sqrt(lambda) from every
+  // centre opens a new cluster at itself, which later points of the same pass can join.
+  void assign(std::vector<Eigen::VectorXd>& centers, double lambda,
+              std::vector<int>& labels) const {
     for (Eigen::Index i = 0; i < n; ++i) {
       double best = std::numeric_limits<double>::infinity();
       int arg = -1;
@@ -109,10 +106,13 @@ DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_ite
         centers.push_back(points.row(i).transpose());
         arg = static_cast<int>(centers.size() - 1);
       }
-      r.labels[static_cast<std::size_t>(i)] = arg;
+      labels[static_cast<std::size_t>(i)] = arg;
     }
-    // Update: means of members; empty clusters dropped, survivors keep their creation order.
-    const auto [mean, counts] = means(r.labels, centers.size());
+  }
+
+  // Update: means of members; empty clusters dropped, survivors keep their creation order.
+  void update(std::vector<Eigen::VectorXd>& centers, std::vector<int>& labels) const {
+    const auto [mean, counts] = means(labels, centers.size());
     std::vector<int> remap(centers.size(), -1);
     std::vector<Eigen::VectorXd> kept;
     for (std::size_t c = 0; c < centers.size(); ++c) {
@@ -120,8 +120,38 @@ DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_ite
       remap[c] = static_cast<int>(kept.size());
       kept.push_back(mean[c]);
     }
-    for (auto& l : r.labels) l = remap[static_cast<std::size_t>(l)];
+    for (auto& l : labels) l = remap[static_cast<std::size_t>(l)];
     centers = std::move(kept);
+  }
+};
+
+}  // namespace
+
+DpMeansResult dp_means(const Eigen::MatrixXd& points, double lambda, int max_iterations,
+                       const Eigen::VectorXd& periods) {
+  if (!(lambda > 0.0)) throw std::invalid_argument("DP-means lambda must be > 0");
+  if (periods.size() != points.cols()) {
+    throw std::invalid_argument("DP-means needs one period per column (0 = not periodic)");
+  }
+  DpMeansResult r;
+  const PointSet set(points, periods);
+  const Eigen::Index n = set.n;
+  const Eigen::Index d = set.d;
+  r.labels.assign(static_cast<std::size_t>(n), -1);
+  if (n == 0) {
+    r.centers.resize(0, d);
+    r.converged = true;
+    return r;
+  }
+  std::vector<Eigen::VectorXd> centers{points.colwise().mean().transpose()};
+  if (set.periodic) {
+    centers.front() = set.means(std::vector<int>(static_cast<std::size_t>(n), 0), 1).first[0];
+  }
+  std::vector<int> previous;
+  for (int it = 0; it < max_iterations; ++it) {
+    r.iterations = it + 1;
+    set.assign(centers, lambda, r.labels);
+    set.update(centers, r.labels);
     if (r.labels == previous) {
       r.converged = true;
       break;

@@ -290,6 +290,67 @@ KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations) {
   return r;
 }
 
+namespace {
+
+// One joint's three classes from its k-means clusters (docs/algorithms.md §1): `total` samples
+// were pooled, `vmax` [rad/s] is the joint's maximum velocity.
+JointClassModel joint_class_model(const KMeans1dResult& km, double vmax,
+                                  const SegmentationParams& params, std::size_t total) {
+  const double floor_speed = params.min_motion_fraction * vmax;
+  // Variance floor keeps densities finite for a joint recorded without noise.
+  const double var_floor = std::pow(1e-4 * vmax, 2);
+
+  // Stationary: the cluster whose mean is nearest zero. Others are positive or negative by the
+  // sign of their mean; two on one side (a joint moving one way only) are pooled; a cluster
+  // slower than the floor is not a motion and joins the stationary class.
+  int s = 0;
+  for (int k = 1; k < 3; ++k) {
+    if (std::abs(km.clusters[k].mean) < std::abs(km.clusters[s].mean)) s = k;
+  }
+  Gaussian1d stat = km.clusters[s];
+  std::size_t n_stat = km.counts[s];
+  Gaussian1d pos{0, 0, 0}, neg{0, 0, 0};
+  std::size_t n_pos = 0, n_neg = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (k == s || km.counts[k] == 0) continue;
+    const Gaussian1d& c = km.clusters[k];
+    if (std::abs(c.mean) < floor_speed) {
+      stat = merge(stat, n_stat, c, km.counts[k]);
+      n_stat += km.counts[k];
+    } else if (c.mean > 0) {
+      pos = n_pos ? merge(pos, n_pos, c, km.counts[k]) : c;
+      n_pos += km.counts[k];
+    } else {
+      neg = n_neg ? merge(neg, n_neg, c, km.counts[k]) : c;
+      n_neg += km.counts[k];
+    }
+  }
+  JointClassModel jm;
+  jm.iterations = km.iterations;
+  stat.variance = std::max(stat.variance, var_floor);
+  if (n_stat == 0) stat = Gaussian1d{0.0, std::max(var_floor, std::pow(floor_speed / 3, 2)), 0};
+  const double stat_sd = std::sqrt(stat.variance);
+  const double weight_floor = 1.0 / static_cast<double>(std::max<std::size_t>(total, 1000));
+  auto synthetic = [&](double sign) {
+    // Stands in for a motion never observed: centred well outside the stationary band so a
+    // live operator moving that way is still recognised.
+    const double m = std::max(2.0 * floor_speed, 4.0 * stat_sd);
+    return Gaussian1d{sign * m, std::pow(0.5 * m, 2), weight_floor};
+  };
+  jm.classes[0] = n_pos ? pos : synthetic(+1.0);
+  jm.synthetic[0] = n_pos == 0;
+  jm.classes[1] = stat;
+  jm.classes[2] = n_neg ? neg : synthetic(-1.0);
+  jm.synthetic[2] = n_neg == 0;
+  for (auto& c : jm.classes) {
+    c.variance = std::max(c.variance, var_floor);
+    c.weight = std::max(c.weight, weight_floor);
+  }
+  return jm;
+}
+
+}  // namespace
+
 SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demonstration> demos,
                                    const SegmentationParams& params) {
   if (!(params.eta > 0.0 && params.eta < 1.0)) {
@@ -319,58 +380,8 @@ SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demo
       at += static_cast<std::size_t>(col.size());
     }
     const KMeans1dResult km = kmeans3_1d(pool, params.max_iterations);
-    const double vmax = robot.joints[j].max_velocity;
-    const double floor_speed = params.min_motion_fraction * vmax;
-    // Variance floor keeps densities finite for a joint recorded without noise.
-    const double var_floor = std::pow(1e-4 * vmax, 2);
-
-    // Stationary: the cluster whose mean is nearest zero. Others are positive or negative by the
-    // sign of their mean; two on one side (a joint moving one way only) are pooled; a cluster
-    // slower than the floor is not a motion and joins the stationary class.
-    int s = 0;
-    for (int k = 1; k < 3; ++k) {
-      if (std::abs(km.clusters[k].mean) < std::abs(km.clusters[s].mean)) s = k;
-    }
-    Gaussian1d stat = km.clusters[s];
-    std::size_t n_stat = km.counts[s];
-    Gaussian1d pos{0, 0, 0}, neg{0, 0, 0};
-    std::size_t n_pos = 0, n_neg = 0;
-    for (int k = 0; k < 3; ++k) {
-      if (k == s || km.counts[k] == 0) continue;
-      const Gaussian1d& c = km.clusters[k];
-      if (std::abs(c.mean) < floor_speed) {
-        stat = merge(stat, n_stat, c, km.counts[k]);
-        n_stat += km.counts[k];
-      } else if (c.mean > 0) {
-        pos = n_pos ? merge(pos, n_pos, c, km.counts[k]) : c;
-        n_pos += km.counts[k];
-      } else {
-        neg = n_neg ? merge(neg, n_neg, c, km.counts[k]) : c;
-        n_neg += km.counts[k];
-      }
-    }
-    JointClassModel jm;
-    jm.iterations = km.iterations;
-    stat.variance = std::max(stat.variance, var_floor);
-    if (n_stat == 0) stat = Gaussian1d{0.0, std::max(var_floor, std::pow(floor_speed / 3, 2)), 0};
-    const double stat_sd = std::sqrt(stat.variance);
-    const double weight_floor = 1.0 / static_cast<double>(std::max<std::size_t>(total, 1000));
-    auto synthetic = [&](double sign) {
-      // Stands in for a motion never observed: centred well outside the stationary band so a
-      // live operator moving that way is still recognised.
-      const double m = std::max(2.0 * floor_speed, 4.0 * stat_sd);
-      return Gaussian1d{sign * m, std::pow(0.5 * m, 2), weight_floor};
-    };
-    jm.classes[0] = n_pos ? pos : synthetic(+1.0);
-    jm.synthetic[0] = n_pos == 0;
-    jm.classes[1] = stat;
-    jm.classes[2] = n_neg ? neg : synthetic(-1.0);
-    jm.synthetic[2] = n_neg == 0;
-    for (auto& c : jm.classes) {
-      c.variance = std::max(c.variance, var_floor);
-      c.weight = std::max(c.weight, weight_floor);
-    }
-    model.joints.push_back(jm);
+    model.joints.push_back(
+        joint_class_model(km, robot.joints[j].max_velocity, params, total));
   }
   return model;
 }
@@ -445,78 +456,89 @@ int min_duration_samples(double min_duration, double sample_period) {
                                                 sample_period)));
 }
 
-std::vector<Segment> segment_labels(const std::vector<PrimitiveCode>& labels,
-                                    const std::vector<double>& time, double min_duration,
-                                    std::size_t demo_index, const Eigen::MatrixXd& pose) {
-  const std::size_t t = labels.size();
-  std::vector<Segment> out;
-  if (t == 0) return out;
-  const double period = t > 1 ? (time[t - 1] - time[0]) / static_cast<double>(t - 1) : 0.0;
-  auto end_time = [&](std::size_t end) { return end < t ? time[end] : time[t - 1] + period; };
+namespace {
 
-  // Runs as a doubly linked list; short runs are absorbed shortest-first.
+// The runs of equal labels as a doubly linked list, with a queue of the runs shorter than the
+// minimum duration; short runs are absorbed shortest-first (docs/algorithms.md §1).
+class RunList {
+ public:
   struct Run {
-    std::size_t begin, end;
+    std::size_t begin, end;  // samples [begin, end)
     PrimitiveCode code;
     long prev, next;
     bool alive;
   };
-  std::vector<Run> runs;
-  for (std::size_t i = 0; i < t;) {
-    std::size_t j = i + 1;
-    while (j < t && labels[j] == labels[i]) ++j;
-    const long id = static_cast<long>(runs.size());
-    runs.push_back({i, j, labels[i], id - 1, id + 1, true});
-    i = j;
-  }
-  runs.back().next = -1;
-  // Every joint digit is 1..3 (never 0), so any label's digit count is the joint count.
-  std::size_t dof = 0;
-  for (PrimitiveCode x = labels[0]; x; x >>= 2) ++dof;
 
-  auto duration = [&](const Run& r) { return end_time(r.end) - time[r.begin]; };
-  using Key = std::tuple<double, std::size_t, long>;  // duration, begin, id
-  std::set<Key> queue;
-  if (min_duration > 0.0) {
-    for (long id = 0; id < static_cast<long>(runs.size()); ++id) {
-      if (duration(runs[id]) < min_duration - kDurationTolerance) {
-        queue.insert({duration(runs[id]), runs[id].begin, id});
-      }
+  RunList(const std::vector<PrimitiveCode>& labels, const std::vector<double>& time,
+          double min_duration)
+      : time_(time), min_duration_(min_duration) {
+    const std::size_t t = labels.size();
+    period_ = t > 1 ? (time[t - 1] - time[0]) / static_cast<double>(t - 1) : 0.0;
+    for (std::size_t i = 0; i < t;) {
+      std::size_t j = i + 1;
+      while (j < t && labels[j] == labels[i]) ++j;
+      const long id = static_cast<long>(runs_.size());
+      runs_.push_back({i, j, labels[i], id - 1, id + 1, true});
+      i = j;
+    }
+    runs_.back().next = -1;
+    // Every joint digit is 1..3 (never 0), so any label's digit count is the joint count.
+    for (PrimitiveCode x = labels[0]; x; x >>= 2) ++dof_;
+    if (min_duration > 0.0) {
+      for (long id = 0; id < static_cast<long>(runs_.size()); ++id) enqueue_if_short(id);
     }
   }
-  auto unlink = [&](long id) {
-    Run& r = runs[id];
-    r.alive = false;
-    if (r.prev >= 0) runs[r.prev].next = r.next;
-    if (r.next >= 0) runs[r.next].prev = r.prev;
-  };
-  while (!queue.empty()) {
-    const auto [dur, begin, id] = *queue.begin();
-    queue.erase(queue.begin());
-    (void)begin;
-    Run& r = runs[id];
-    if (!r.alive) continue;
-    if (r.prev < 0 && r.next < 0) break;  // only one run left
-    long target;
-    if (r.prev < 0) {
-      target = r.next;
-    } else if (r.next < 0) {
-      target = r.prev;
-    } else {
-      const Run& a = runs[r.prev];
-      const Run& b = runs[r.next];
-      const std::size_t ga = primitive_agreement(r.code, a.code, dof);
-      const std::size_t gb = primitive_agreement(r.code, b.code, dof);
-      if (ga != gb) {
-        target = ga > gb ? r.prev : r.next;
-      } else {
-        target = duration(b) > duration(a) ? r.next : r.prev;
-      }
+
+  /// Absorbs every short run into a neighbour, shortest first.
+  void merge_short_runs() {
+    while (!queue_.empty()) {
+      const long id = std::get<2>(*queue_.begin());
+      queue_.erase(queue_.begin());
+      Run& r = runs_[id];
+      if (!r.alive) continue;
+      if (r.prev < 0 && r.next < 0) break;  // only one run left
+      absorb(id, target_of(r));
     }
-    Run& tr = runs[target];
-    const double old_target = duration(tr);
-    const std::size_t old_begin = tr.begin;
-    queue.erase({old_target, old_begin, target});
+  }
+
+  const std::vector<Run>& runs() const { return runs_; }
+
+ private:
+  using Key = std::tuple<double, std::size_t, long>;  // duration, begin, id
+
+  double end_time(std::size_t end) const {
+    const std::size_t t = time_.size();
+    return end < t ? time_[end] : time_[t - 1] + period_;
+  }
+  double duration(const Run& r) const { return end_time(r.end) - time_[r.begin]; }
+  Key key(long id) const { return {duration(runs_[id]), runs_[id].begin, id}; }
+  void enqueue_if_short(long id) {
+    if (duration(runs_[id]) < min_duration_ - kDurationTolerance) queue_.insert(key(id));
+  }
+  void unlink(long id) {
+    Run& r = runs_[id];
+    r.alive = false;
+    if (r.prev >= 0) runs_[r.prev].next = r.next;
+    if (r.next >= 0) runs_[r.next].prev = r.prev;
+  }
+
+  // The neighbour a short run joins: the one agreeing on more joints, else the longer one
+  // (the earlier one on a tie).
+  long target_of(const Run& r) const {
+    if (r.prev < 0) return r.next;
+    if (r.next < 0) return r.prev;
+    const Run& a = runs_[r.prev];
+    const Run& b = runs_[r.next];
+    const std::size_t ga = primitive_agreement(r.code, a.code, dof_);
+    const std::size_t gb = primitive_agreement(r.code, b.code, dof_);
+    if (ga != gb) return ga > gb ? r.prev : r.next;
+    return duration(b) > duration(a) ? r.next : r.prev;
+  }
+
+  void absorb(long id, long target) {
+    const Run& r = runs_[id];
+    Run& tr = runs_[target];
+    queue_.erase(key(target));
     if (target == r.prev) {
       tr.end = r.end;
     } else {
@@ -524,23 +546,40 @@ std::vector<Segment> segment_labels(const std::vector<PrimitiveCode>& labels,
     }
     unlink(id);
     // Equal neighbours coalesce into the target.
-    if (tr.next >= 0 && runs[tr.next].code == tr.code) {
+    if (tr.next >= 0 && runs_[tr.next].code == tr.code) {
       const long n = tr.next;
-      queue.erase({duration(runs[n]), runs[n].begin, n});
-      tr.end = runs[n].end;
+      queue_.erase(key(n));
+      tr.end = runs_[n].end;
       unlink(n);
     }
-    if (tr.prev >= 0 && runs[tr.prev].code == tr.code) {
+    if (tr.prev >= 0 && runs_[tr.prev].code == tr.code) {
       const long p = tr.prev;
-      queue.erase({duration(runs[p]), runs[p].begin, p});
-      tr.begin = runs[p].begin;
+      queue_.erase(key(p));
+      tr.begin = runs_[p].begin;
       unlink(p);
     }
-    if (duration(tr) < min_duration - kDurationTolerance) {
-      queue.insert({duration(tr), tr.begin, target});
-    }
+    enqueue_if_short(target);
   }
-  for (const auto& r : runs) {
+
+  const std::vector<double>& time_;
+  double min_duration_;
+  double period_ = 0.0;
+  std::size_t dof_ = 0;
+  std::vector<Run> runs_;
+  std::set<Key> queue_;
+};
+
+}  // namespace
+
+std::vector<Segment> segment_labels(const std::vector<PrimitiveCode>& labels,
+                                    const std::vector<double>& time, double min_duration,
+                                    std::size_t demo_index, const Eigen::MatrixXd& pose) {
+  const std::size_t t = labels.size();
+  std::vector<Segment> out;
+  if (t == 0) return out;
+  RunList list(labels, time, min_duration);
+  list.merge_short_runs();
+  for (const auto& r : list.runs()) {
     if (!r.alive) continue;
     Segment s;
     s.demo = demo_index;

@@ -345,9 +345,31 @@ void Novice::decide(const ExcavatorPlant& plant, const Screen& screen) {
     next_decision_ += rng_.uniform(0.2, 1.0) * profile_.hesitation_time;
     return;  // hands off the sticks while it thinks
   }
-
-  // Its own plan: the one or two joints with the largest goal errors, through its belief.
   double direction[4], magnitude[4];
+  const std::size_t moves = act_on_own_plan(plant, practice, direction, magnitude);
+  keep_confirmed_cues(direction);
+  bool own_action = false;
+  for (const Intent& i : intent_) own_action = own_action || i.joint >= 0;
+  const double now = plant.time();
+  keep_guided_actions(now, direction);
+  std::vector<bool> moved(sticks_.size(), false);
+  for (std::size_t a = 0; a < previous.size(); ++a) {
+    if (std::abs(previous[a]) > kDeadZone) moved[axis_stick_[a]] = true;
+  }
+  if (screen.display != Display::kNone && rng_.bernoulli(profile_.attention) &&
+      rng_.bernoulli(profile_.compliance)) {
+    if (screen.display == Display::kBars) {
+      read_bars(screen, direction, moves, now);
+    } else {
+      read_circles(screen, previous, moved, own_action, direction);
+    }
+  }
+  remember_sticks();
+}
+
+std::size_t Novice::act_on_own_plan(const ExcavatorPlant& plant, double practice,
+                                    double* direction, double* magnitude) {
+  // Its own plan: the one or two joints with the largest goal errors, through its belief.
   plan(plant, direction, magnitude);
   std::size_t order[4] = {0, 1, 2, 3};
   std::stable_sort(order, order + 4, [&](std::size_t a, std::size_t b) {
@@ -371,7 +393,10 @@ void Novice::decide(const ExcavatorPlant& plant, const Screen& screen) {
     deflection_[axis] = sign * magnitude[j];
     intent_[axis] = Intent{static_cast<int>(j), direction[j]};
   }
+  return moves;
+}
 
+void Novice::keep_confirmed_cues(const double* direction) {
   // Probes that circles confirmed stay until they turn red or contradict its own sense.
   for (std::size_t a = 0; a < cue_.size(); ++a) {
     if (cue_ttl_[a] <= 0) continue;
@@ -383,10 +408,9 @@ void Novice::decide(const ExcavatorPlant& plant, const Screen& screen) {
     deflection_[a] = cue_[a];
     intent_[a] = Intent{};
   }
+}
 
-  bool own_action = false;
-  for (const Intent& i : intent_) own_action = own_action || i.joint >= 0;
-  const double now = plant.time();
+void Novice::keep_guided_actions(double now, const double* direction) {
   // Actions taken from the bars are kept for a while (a human finishes a move it started).
   for (std::size_t a = 0; a < guided_.size(); ++a) {
     if (now < commit_until_[a] && std::abs(guided_[a]) > kDeadZone &&
@@ -397,117 +421,119 @@ void Novice::decide(const ExcavatorPlant& plant, const Screen& screen) {
       commit_until_[a] = -1.0;
     }
   }
-  std::vector<bool> moved(sticks_.size(), false);
-  for (std::size_t a = 0; a < previous.size(); ++a) {
-    if (std::abs(previous[a]) > kDeadZone) moved[axis_stick_[a]] = true;
+}
+
+void Novice::read_bars(const Screen& screen, const double* direction, std::size_t moves,
+                       double now) {
+  // Each bar belongs to an actuator and sits at its stick axis: reading a lit bar tells which
+  // joint should move which way, and with which axis and direction. All bars at zero (hold
+  // still) would stall it: it then goes by its own plan.
+  std::vector<std::size_t> shown;
+  for (std::size_t a = 0; a < deflection_.size() && a < screen.bars.size(); ++a) {
+    const double b = screen.bars[a];
+    if (std::abs(b) <= kDeadZone) continue;
+    const std::size_t j = pattern_->axes[a].joint;
+    if (rng_.bernoulli(profile_.learning_rate)) {
+      for (std::size_t o = 0; o < belief_axis_.size(); ++o) {
+        if (o != j && belief_axis_[o] == a && !known_[o]) draw_belief(o);
+      }
+      belief_axis_[j] = a;
+      belief_sign_[j] = pattern_->axes[a].sign;
+      known_[j] = true;
+    }
+    const double joint_direction = sign_of(b) * pattern_->axes[a].sign;
+    if ((direction[j] != 0.0 && direction[j] != joint_direction) ||
+        forbidden(j, joint_direction)) {
+      continue;  // against its goal
+    }
+    shown.push_back(a);
   }
-  if (screen.display != Display::kNone && rng_.bernoulli(profile_.attention) &&
-      rng_.bernoulli(profile_.compliance)) {
-    if (screen.display == Display::kBars) {
-      // Each bar belongs to an actuator and sits at its stick axis: reading a lit bar tells which
-      // joint should move which way, and with which axis and direction. All bars at zero (hold
-      // still) would stall it: it then goes by its own plan.
-      std::vector<std::size_t> shown;
-      for (std::size_t a = 0; a < deflection_.size() && a < screen.bars.size(); ++a) {
-        const double b = screen.bars[a];
-        if (std::abs(b) <= kDeadZone) continue;
-        const std::size_t j = pattern_->axes[a].joint;
-        if (rng_.bernoulli(profile_.learning_rate)) {
-          for (std::size_t o = 0; o < belief_axis_.size(); ++o) {
-            if (o != j && belief_axis_[o] == a && !known_[o]) draw_belief(o);
-          }
-          belief_axis_[j] = a;
-          belief_sign_[j] = pattern_->axes[a].sign;
-          known_[j] = true;
-        }
-        const double joint_direction = sign_of(b) * pattern_->axes[a].sign;
-        if ((direction[j] != 0.0 && direction[j] != joint_direction) ||
-            forbidden(j, joint_direction)) {
-          continue;  // against its goal
-        }
-        shown.push_back(a);
+  if (!shown.empty()) {
+    std::vector<double> own = deflection_;
+    std::vector<Intent> own_intent = intent_;
+    std::fill(deflection_.begin(), deflection_.end(), 0.0);
+    std::fill(intent_.begin(), intent_.end(), Intent{});
+    for (const std::size_t a : shown) {
+      if (commit_until_[a] > now && sign_of(guided_[a]) == sign_of(screen.bars[a])) {
+        deflection_[a] = guided_[a];
+        continue;
       }
-      if (!shown.empty()) {
-        std::vector<double> own = deflection_;
-        std::vector<Intent> own_intent = intent_;
-        std::fill(deflection_.begin(), deflection_.end(), 0.0);
-        std::fill(intent_.begin(), intent_.end(), Intent{});
-        for (const std::size_t a : shown) {
-          if (commit_until_[a] > now && sign_of(guided_[a]) == sign_of(screen.bars[a])) {
-            deflection_[a] = guided_[a];
-            continue;
-          }
-          const double d =
-              std::clamp(screen.bars[a] * (1.0 + profile_.gain_noise * rng_.normal()), -1.0, 1.0);
-          commit_until_[a] = now + profile_.commitment;
-          guided_[a] = d;
-          deflection_[a] = d;
-        }
-        // Spare hands go on with its own plan.
-        std::size_t used = shown.size();
-        for (std::size_t a = 0; a < own.size() && used < moves; ++a) {
-          if (own_intent[a].joint < 0 || std::abs(deflection_[a]) > 0.0) continue;
-          bool joint_shown = false;
-          for (const std::size_t b : shown) {
-            joint_shown = joint_shown ||
-                          pattern_->axes[b].joint == static_cast<std::size_t>(own_intent[a].joint);
-          }
-          if (joint_shown) continue;
-          deflection_[a] = own[a];
-          intent_[a] = own_intent[a];
-          ++used;
-        }
+      const double d =
+          std::clamp(screen.bars[a] * (1.0 + profile_.gain_noise * rng_.normal()), -1.0, 1.0);
+      commit_until_[a] = now + profile_.commitment;
+      guided_[a] = d;
+      deflection_[a] = d;
+    }
+    // Spare hands go on with its own plan.
+    std::size_t used = shown.size();
+    for (std::size_t a = 0; a < own.size() && used < moves; ++a) {
+      if (own_intent[a].joint < 0 || std::abs(deflection_[a]) > 0.0) continue;
+      bool joint_shown = false;
+      for (const std::size_t b : shown) {
+        joint_shown = joint_shown ||
+                      pattern_->axes[b].joint == static_cast<std::size_t>(own_intent[a].joint);
       }
-    } else {
-      for (std::size_t s = 0; s < sticks_.size() && s < screen.circles.size(); ++s) {
-        std::vector<std::size_t> axes;
-        for (std::size_t a = 0; a < previous.size(); ++a) {
-          if (axis_stick_[a] == s) axes.push_back(a);
-        }
-        if (moved[s] && green_seen_[s]) {
-          // Confirmed by a green circle: keep doing it while it makes sense to the novice.
-          for (const std::size_t a : axes) {
-            if (std::abs(previous[a]) > kDeadZone && !contradicts(a, previous[a], direction)) {
-              cue_[a] = previous[a];
-              cue_ttl_[a] = 2;
-              deflection_[a] = previous[a];
-              intent_[a] = Intent{};
-            }
-          }
-          continue;
-        }
-        const bool rejected = moved[s] && moved_before_[s] && !screen.circles[s];
-        const bool idle_hint = !moved[s] && !own_action && !screen.circles[s];
-        if (!rejected && !idle_hint) continue;
-        // Red without a green flash: what it does on this stick is wrong; or, with nothing else
-        // to do, a red stick is where something should happen. Try something else there.
-        for (const std::size_t a : axes) {
-          cue_ttl_[a] = 0;
-          deflection_[a] = 0.0;
-          intent_[a] = Intent{};
-        }
-        const double choice = rng_.uniform();
-        if (rejected && choice < 1.0 / 3.0) continue;  // let go of that stick
-        std::size_t a = axes[rng_.below(axes.size())];
-        double value = (rng_.bernoulli(0.5) ? 1.0 : -1.0) * 0.5 * profile_.max_deflection;
-        if (rejected) {
-          for (const std::size_t b : axes) {
-            if (std::abs(previous[b]) > kDeadZone) a = b;
-          }
-          value = previous[a];
-          if (choice < 2.0 / 3.0 || axes.size() < 2) {
-            value = -value;
-          } else {
-            a = axes[(std::find(axes.begin(), axes.end(), a) - axes.begin() + 1) % axes.size()];
-          }
-        }
-        cue_[a] = value;
-        cue_ttl_[a] = 1;
-        deflection_[a] = value;
-        intent_[a] = Intent{};
-      }
+      if (joint_shown) continue;
+      deflection_[a] = own[a];
+      intent_[a] = own_intent[a];
+      ++used;
     }
   }
+}
+
+void Novice::read_circles(const Screen& screen, const std::vector<double>& previous,
+                          const std::vector<bool>& moved, bool own_action,
+                          const double* direction) {
+  for (std::size_t s = 0; s < sticks_.size() && s < screen.circles.size(); ++s) {
+    std::vector<std::size_t> axes;
+    for (std::size_t a = 0; a < previous.size(); ++a) {
+      if (axis_stick_[a] == s) axes.push_back(a);
+    }
+    if (moved[s] && green_seen_[s]) {
+      // Confirmed by a green circle: keep doing it while it makes sense to the novice.
+      for (const std::size_t a : axes) {
+        if (std::abs(previous[a]) > kDeadZone && !contradicts(a, previous[a], direction)) {
+          cue_[a] = previous[a];
+          cue_ttl_[a] = 2;
+          deflection_[a] = previous[a];
+          intent_[a] = Intent{};
+        }
+      }
+      continue;
+    }
+    const bool rejected = moved[s] && moved_before_[s] && !screen.circles[s];
+    const bool idle_hint = !moved[s] && !own_action && !screen.circles[s];
+    if (!rejected && !idle_hint) continue;
+    // Red without a green flash: what it does on this stick is wrong; or, with nothing else
+    // to do, a red stick is where something should happen. Try something else there.
+    for (const std::size_t a : axes) {
+      cue_ttl_[a] = 0;
+      deflection_[a] = 0.0;
+      intent_[a] = Intent{};
+    }
+    const double choice = rng_.uniform();
+    if (rejected && choice < 1.0 / 3.0) continue;  // let go of that stick
+    std::size_t a = axes[rng_.below(axes.size())];
+    double value = (rng_.bernoulli(0.5) ? 1.0 : -1.0) * 0.5 * profile_.max_deflection;
+    if (rejected) {
+      for (const std::size_t b : axes) {
+        if (std::abs(previous[b]) > kDeadZone) a = b;
+      }
+      value = previous[a];
+      if (choice < 2.0 / 3.0 || axes.size() < 2) {
+        value = -value;
+      } else {
+        a = axes[(std::find(axes.begin(), axes.end(), a) - axes.begin() + 1) % axes.size()];
+      }
+    }
+    cue_[a] = value;
+    cue_ttl_[a] = 1;
+    deflection_[a] = value;
+    intent_[a] = Intent{};
+  }
+}
+
+void Novice::remember_sticks() {
   for (std::size_t s = 0; s < sticks_.size(); ++s) {
     moved_before_[s] = false;
     green_seen_[s] = false;

@@ -115,25 +115,34 @@ void validate_options(const SimOptions& options) {
   }
 }
 
-SimulatedDemo render_demo(const RobotModel& robot, const Plan& plan,
-                          std::vector<TaskObject> objects, std::string name, double speed_factor,
-                          Rng& timing_rng, Rng& noise_rng, const RenderOptions& options) {
-  const std::size_t n = robot.dof();
-  const double rate = robot.sample_rate;
-  if (!(rate > 0.0)) throw std::invalid_argument("robot sample_rate must be > 0");
-  if (static_cast<std::size_t>(plan.rest.size()) != n) {
-    throw std::logic_error("render_demo: rest configuration does not match the robot");
-  }
+namespace {
 
-  // --- Schedule: one list of non-overlapping moves per joint. ---
-  std::vector<std::vector<JointMove>> moves(n);
+// One list of non-overlapping moves per joint, and where each phase starts and ends.
+struct Schedule {
+  std::vector<std::vector<JointMove>> moves;  // per joint, in time order
+  std::vector<double> boundary;               // [s] the sample time each phase owns from
+  std::vector<Eigen::VectorXd> q_start;       // [rad] configuration at each phase's start
+  std::vector<Eigen::VectorXd> q_end;         // [rad] ... and at its end
+  double motion_end = 0.0;                    // [s] end of the last move
+};
+
+Schedule schedule_moves(const RobotModel& robot, const Plan& plan, double speed_factor,
+                        Rng& timing_rng) {
+  const std::size_t n = robot.dof();
+  Schedule sc;
+  auto& moves = sc.moves;
+  auto& boundary = sc.boundary;
+  auto& q_start = sc.q_start;
+  auto& q_end = sc.q_end;
+  moves.resize(n);
+  boundary.assign(plan.phases.size(), 0.0);
+  q_start.resize(plan.phases.size());
+  q_end.resize(plan.phases.size());
   std::vector<double> free_at(n, 0.0);
-  std::vector<double> boundary(plan.phases.size(), 0.0);
-  std::vector<Eigen::VectorXd> q_start(plan.phases.size());
-  std::vector<Eigen::VectorXd> q_end(plan.phases.size());
   Eigen::VectorXd q = plan.rest;
   double prev_end = kRestDuration;
-  double motion_end = kRestDuration;
+  double& motion_end = sc.motion_end;
+  motion_end = kRestDuration;
   for (std::size_t k = 0; k < plan.phases.size(); ++k) {
     const PlannedPhase& phase = plan.phases[k];
     double tau = kRestDuration;
@@ -183,21 +192,15 @@ SimulatedDemo render_demo(const RobotModel& robot, const Plan& plan,
     prev_end = phase_end;
     motion_end = std::max(motion_end, phase_end);
   }
+  return sc;
+}
 
-  // --- Sample. ---
-  const auto samples =
-      static_cast<std::size_t>(std::ceil((motion_end + kRestDuration) * rate - 1e-9)) + 1;
-  const auto t_rows = static_cast<Eigen::Index>(samples);
-  const auto n_cols = static_cast<Eigen::Index>(n);
-  SimulatedDemo out;
-  out.speed_factor = speed_factor;
-  Demonstration& demo = out.demo;
-  demo.name = std::move(name);
-  demo.objects = std::move(objects);
-  demo.time.resize(samples);
-  for (std::size_t i = 0; i < samples; ++i) demo.time[i] = static_cast<double>(i) / rate;
-  out.true_position.resize(t_rows, n_cols);
-  out.true_velocity.resize(t_rows, n_cols);
+// The noise-free joint trajectory at every sample time.
+void sample_truth(SimulatedDemo& out, const Plan& plan, const Schedule& sc) {
+  const Demonstration& demo = out.demo;
+  const std::size_t samples = demo.time.size();
+  const std::size_t n = sc.moves.size();
+  const auto& moves = sc.moves;
   for (std::size_t j = 0; j < n; ++j) {
     const auto& mj = moves[j];
     double hold = plan.rest[static_cast<Eigen::Index>(j)];
@@ -212,8 +215,15 @@ SimulatedDemo render_demo(const RobotModel& robot, const Plan& plan,
       out.true_velocity(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = v;
     }
   }
+}
 
-  // --- Record with sensor noise (row-major draw order: sample, joint, position then velocity).
+// What the sensors read: the truth plus noise (row-major draw order: sample, joint, position
+// then velocity), and the poses from forward kinematics.
+void record_with_noise(SimulatedDemo& out, const RobotModel& robot, Rng& noise_rng,
+                       const RenderOptions& options) {
+  Demonstration& demo = out.demo;
+  const auto t_rows = out.true_position.rows();
+  const auto n_cols = out.true_position.cols();
   demo.position.resize(t_rows, n_cols);
   demo.velocity.resize(t_rows, n_cols);
   for (Eigen::Index i = 0; i < t_rows; ++i) {
@@ -224,8 +234,17 @@ SimulatedDemo render_demo(const RobotModel& robot, const Plan& plan,
   }
   demo.pose = poses_from_positions(robot, demo.position);
   out.true_pose = poses_from_positions(robot, out.true_position);
+}
 
-  // --- Ground truth. ---
+// Ground truth: the true primitive of every sample, and where every phase starts.
+void ground_truth(SimulatedDemo& out, const RobotModel& robot, const Plan& plan,
+                  const Schedule& sc, double rate) {
+  const std::size_t samples = out.demo.time.size();
+  const auto t_rows = static_cast<Eigen::Index>(samples);
+  const auto n_cols = static_cast<Eigen::Index>(robot.dof());
+  const auto& boundary = sc.boundary;
+  const auto& q_start = sc.q_start;
+  const auto& q_end = sc.q_end;
   out.true_primitive.resize(samples);
   Eigen::VectorXd v(n_cols);
   for (Eigen::Index i = 0; i < t_rows; ++i) {
@@ -254,6 +273,38 @@ SimulatedDemo render_demo(const RobotModel& robot, const Plan& plan,
     ps.end_waypoint = to_object_frame(robot.forward_kinematics(q_end[k]), object);
     out.phase_starts.push_back(ps);
   }
+}
+
+}  // namespace
+
+SimulatedDemo render_demo(const RobotModel& robot, const Plan& plan,
+                          std::vector<TaskObject> objects, std::string name, double speed_factor,
+                          Rng& timing_rng, Rng& noise_rng, const RenderOptions& options) {
+  const std::size_t n = robot.dof();
+  const double rate = robot.sample_rate;
+  if (!(rate > 0.0)) throw std::invalid_argument("robot sample_rate must be > 0");
+  if (static_cast<std::size_t>(plan.rest.size()) != n) {
+    throw std::logic_error("render_demo: rest configuration does not match the robot");
+  }
+
+  const Schedule sc = schedule_moves(robot, plan, speed_factor, timing_rng);
+  const double motion_end = sc.motion_end;
+  const auto samples =
+      static_cast<std::size_t>(std::ceil((motion_end + kRestDuration) * rate - 1e-9)) + 1;
+  const auto t_rows = static_cast<Eigen::Index>(samples);
+  const auto n_cols = static_cast<Eigen::Index>(n);
+  SimulatedDemo out;
+  out.speed_factor = speed_factor;
+  Demonstration& demo = out.demo;
+  demo.name = std::move(name);
+  demo.objects = std::move(objects);
+  demo.time.resize(samples);
+  for (std::size_t i = 0; i < samples; ++i) demo.time[i] = static_cast<double>(i) / rate;
+  out.true_position.resize(t_rows, n_cols);
+  out.true_velocity.resize(t_rows, n_cols);
+  sample_truth(out, plan, sc);
+  record_with_noise(out, robot, noise_rng, options);
+  ground_truth(out, robot, plan, sc, rate);
   label_phases(out);
   return out;
 }

@@ -249,13 +249,21 @@ void claims_table(std::string& s, const std::vector<MetricAnalysis>& analysis, b
   s += "\n";
 }
 
-}  // namespace
-
-std::string report_markdown(const StudyResult& result, const std::vector<MetricAnalysis>& analysis,
-                            const ReportContext& context) {
-  const StudyConfig& c = result.config;
+// Sums per group of the diagnostics the report shows as group means.
+struct GroupTotals {
   std::array<std::size_t, kGroups> n{};
   std::array<double, kGroups> region{}, match{}, timeouts{}, spills{}, before{}, after{};
+};
+
+GroupTotals group_totals(const StudyResult& result) {
+  GroupTotals t;
+  auto& n = t.n;
+  auto& region = t.region;
+  auto& match = t.match;
+  auto& timeouts = t.timeouts;
+  auto& spills = t.spills;
+  auto& before = t.before;
+  auto& after = t.after;
   for (const ParticipantResult& p : result.participants) {
     const auto g = static_cast<std::size_t>(p.group);
     ++n[g];
@@ -266,7 +274,14 @@ std::string report_markdown(const StudyResult& result, const std::vector<MetricA
     before[g] += static_cast<double>(p.beliefs_before);
     after[g] += static_cast<double>(p.beliefs_after);
   }
-  std::string s = "# Simulated teaching study\n\n";
+  return t;
+}
+
+void setup_section(std::string& s, const StudyResult& result, const GroupTotals& t,
+                   const ReportContext& context) {
+  const StudyConfig& c = result.config;
+  const auto& n = t.n;
+  s += "# Simulated teaching study\n\n";
   s += "Simulated novices, not people: read docs/study.md for the model and its limits.\n\n";
   s += "## Setup\n\n";
   s +=
@@ -293,7 +308,9 @@ std::string report_markdown(const StudyResult& result, const std::vector<MetricA
        "executed = changes of the Instructor's debounced operator primitive, erroneous action "
        "primitives = rising edges of Instruction::erroneous, dump height = tool height above the "
        "truck bed when the load is released over the bed. Lower is better for all four.\n\n";
+}
 
+void summary_section(std::string& s, const std::vector<MetricAnalysis>& analysis) {
   // Summary: per metric and guided group, what the rank test (Holm) says against no GUI.
   s += "## Summary (training session, Mann-Whitney U with Holm correction, alpha 0.05)\n\n";
   for (const MetricAnalysis& a : analysis) {
@@ -318,7 +335,10 @@ std::string report_markdown(const StudyResult& result, const std::vector<MetricA
   s += "\nLower is better for every metric. Why guidance can make this model worse is explained "
        "in docs/study.md (\"Reading the results\"); the diagnostics below show how rarely the "
        "novices' states fall inside a subgoal region, where the instruction is updated.\n\n";
+}
 
+void diagnostics_section(std::string& s, const GroupTotals& t) {
+  const auto& n = t.n;
   s += "## Diagnostics (training session, group means)\n\n";
   s += "| group | samples in a subgoal region | samples matching the instruction | "
        "timed-out cycles | spills | sticks believed right before / after |\n"
@@ -327,23 +347,14 @@ std::string report_markdown(const StudyResult& result, const std::vector<MetricA
     const auto i = static_cast<std::size_t>(g);
     const double k = n[i] > 0 ? static_cast<double>(n[i]) : 1.0;
     s += fmt("| %s | %s | %s | %s | %s | %s / %s |\n", group_label(static_cast<Group>(g)).c_str(),
-             num(region[i] / k, 3).c_str(), num(match[i] / k, 3).c_str(),
-             num(timeouts[i] / k, 2).c_str(), num(spills[i] / k, 2).c_str(),
-             num(before[i] / k, 2).c_str(), num(after[i] / k, 2).c_str());
+             num(t.region[i] / k, 3).c_str(), num(t.match[i] / k, 3).c_str(),
+             num(t.timeouts[i] / k, 2).c_str(), num(t.spills[i] / k, 2).c_str(),
+             num(t.before[i] / k, 2).c_str(), num(t.after[i] / k, 2).c_str());
   }
   s += "\n";
+}
 
-  for (const bool retention : {false, true}) {
-    if (retention && c.retention_cycles == 0) break;
-    s += retention ? "## Retention session (no guidance for anyone)\n\n"
-                   : "## Training session (guided groups see their screen)\n\n";
-    for (const MetricAnalysis& a : analysis) {
-      if (a.retention == retention) metric_section(s, a);
-    }
-    s += retention ? "### Claims, retention\n\n" : "### Claims, training\n\n";
-    claims_table(s, analysis, retention);
-  }
-
+void method_sections(std::string& s) {
   s += "## Which test supports which claim\n\n";
   s += "- *The groups differ* (omnibus): one-way ANOVA (means, assumes normal residuals and equal "
        "variances) and Kruskal-Wallis (ranks, no normality assumption). Either only says that "
@@ -375,6 +386,30 @@ std::string report_markdown(const StudyResult& result, const std::vector<MetricA
        "from people. Group differences here are consequences of the model; they neither confirm "
        "nor refute the paper's human results, and the absolute values (seconds, counts, metres) "
        "are not predictions for people.\n";
+}
+
+}  // namespace
+
+std::string report_markdown(const StudyResult& result, const std::vector<MetricAnalysis>& analysis,
+                            const ReportContext& context) {
+  const StudyConfig& c = result.config;
+  const GroupTotals totals = group_totals(result);
+  std::string s;
+  setup_section(s, result, totals, context);
+  summary_section(s, analysis);
+  diagnostics_section(s, totals);
+  for (const bool retention : {false, true}) {
+    if (retention && c.retention_cycles == 0) break;
+    s += retention ? "## Retention session (no guidance for anyone)\n\n"
+                   : "## Training session (guided groups see their screen)\n\n";
+    for (const MetricAnalysis& a : analysis) {
+      if (a.retention == retention) metric_section(s, a);
+    }
+    s += retention ? "### Claims, retention\n\n" : "### Claims, training\n\n";
+    claims_table(s, analysis, retention);
+  }
+
+  method_sections(s);
   return s;
 }
 

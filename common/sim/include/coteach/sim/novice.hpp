@@ -108,6 +108,16 @@ class Novice {
   };
 
   void decide(const ExcavatorPlant& plant, const Screen& screen);
+  // The parts of a decision, in the order decide() takes them (the random draws' order is the
+  // simulation's: same seed, same novice).
+  std::size_t act_on_own_plan(const ExcavatorPlant& plant, double practice, double* direction,
+                              double* magnitude);  // returns how many joints it moves
+  void keep_confirmed_cues(const double* direction);
+  void keep_guided_actions(double now, const double* direction);
+  void read_bars(const Screen& screen, const double* direction, std::size_t moves, double now);
+  void read_circles(const Screen& screen, const std::vector<double>& previous,
+                    const std::vector<bool>& moved, bool own_action, const double* direction);
+  void remember_sticks();
   void observe(const ExcavatorPlant& plant);
   void update_stage(const ExcavatorPlant& plant);
   void plan(const ExcavatorPlant& plant, double* direction, double* magnitude);

@@ -129,6 +129,57 @@ const PublishGate::Prepared& PublishGate::prepare(const std::string& robot_hash,
   return prepared_.emplace(robot_hash, std::move(p)).first->second;
 }
 
+namespace {
+
+GateFigures figures_of(const study::RehearsalResult& x, std::size_t placements,
+                       const std::string& world) {
+  GateFigures f;
+  f.world = world;
+  f.placements = placements;
+  f.cycles_asked = x.cycles_asked;
+  f.cycles_done = x.cycles_done;
+  f.completion = x.completion;
+  f.mean_cycle_time = x.mean_cycle_time;
+  f.expert_cycle_time = x.expert_cycle_time;
+  f.cycle_ratio = x.cycle_ratio;
+  f.loads = x.pickups;
+  f.spills = x.spills;
+  f.spills_per_load = x.spills_per_load;
+  f.reversals_per_minute = x.reversals_per_minute;
+  f.longest_still = x.longest_still;
+  return f;
+}
+
+}  // namespace
+
+// Every threshold the figures miss, as a reason the version is held back.
+std::vector<std::string> PublishGate::misses(const GateFigures& f) const {
+  std::vector<std::string> reasons;
+  if (!(f.completion >= config_.completion)) {
+    reasons.push_back(fmt::format("completion {:.3f} < {}", f.completion, config_.completion));
+  }
+  if (!std::isfinite(f.cycle_ratio)) {
+    reasons.push_back(
+        f.cycles_done == 0
+            ? fmt::format("cycle ratio unmeasured: no cycle completed (max {})",
+                          config_.max_cycle_ratio)
+            : fmt::format("cycle ratio unmeasured: the experts' reference cycle is {} s",
+                          f.expert_cycle_time));
+  } else if (f.cycle_ratio > config_.max_cycle_ratio) {
+    reasons.push_back(
+        fmt::format("cycle ratio {:.2f} > {}", f.cycle_ratio, config_.max_cycle_ratio));
+  }
+  if (f.spills_per_load > config_.max_spills_per_load) {
+    reasons.push_back(fmt::format("spills per load {:.3f} > {}", f.spills_per_load,
+                                    config_.max_spills_per_load));
+  }
+  if (f.reversals_per_minute > config_.max_reversals_per_minute) {
+    reasons.push_back(fmt::format("reversals per minute {:.2f} > {}", f.reversals_per_minute,
+                                    config_.max_reversals_per_minute));
+  }
+  return reasons;
+}
+
 GateResult PublishGate::evaluate(const InstructionPolicy& policy, const RobotModel* robot,
                                  const std::function<bool()>& stop) {
   GateResult r;
@@ -170,43 +221,11 @@ GateResult PublishGate::evaluate(const InstructionPolicy& policy, const RobotMod
     return r;
   }
   r.rehearsed = true;
+  r.figures = figures_of(x, rc.placements, config_.world);
   GateFigures& f = r.figures;
-  f.placements = rc.placements;
-  f.cycles_asked = x.cycles_asked;
-  f.cycles_done = x.cycles_done;
-  f.completion = x.completion;
-  f.mean_cycle_time = x.mean_cycle_time;
-  f.expert_cycle_time = x.expert_cycle_time;
-  f.cycle_ratio = x.cycle_ratio;
-  f.loads = x.pickups;
-  f.spills = x.spills;
-  f.spills_per_load = x.spills_per_load;
-  f.reversals_per_minute = x.reversals_per_minute;
-  f.longest_still = x.longest_still;
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  if (!(f.completion >= config_.completion)) {
-    r.reasons.push_back(fmt::format("completion {:.3f} < {}", f.completion, config_.completion));
-  }
-  if (!std::isfinite(f.cycle_ratio)) {
-    r.reasons.push_back(
-        f.cycles_done == 0
-            ? fmt::format("cycle ratio unmeasured: no cycle completed (max {})",
-                          config_.max_cycle_ratio)
-            : fmt::format("cycle ratio unmeasured: the experts' reference cycle is {} s",
-                          f.expert_cycle_time));
-  } else if (f.cycle_ratio > config_.max_cycle_ratio) {
-    r.reasons.push_back(
-        fmt::format("cycle ratio {:.2f} > {}", f.cycle_ratio, config_.max_cycle_ratio));
-  }
-  if (f.spills_per_load > config_.max_spills_per_load) {
-    r.reasons.push_back(fmt::format("spills per load {:.3f} > {}", f.spills_per_load,
-                                    config_.max_spills_per_load));
-  }
-  if (f.reversals_per_minute > config_.max_reversals_per_minute) {
-    r.reasons.push_back(fmt::format("reversals per minute {:.2f} > {}", f.reversals_per_minute,
-                                    config_.max_reversals_per_minute));
-  }
+  r.reasons = misses(f);
   r.passed = r.reasons.empty();
   return r;
 }

@@ -102,6 +102,7 @@ class PublishGate {
                       const std::function<bool()>& stop = {});
 
  private:
+  std::vector<std::string> misses(const GateFigures& figures) const;
   struct Prepared {
     std::unique_ptr<sim::World> own;   ///< truck_loading_world(robot), when not the named world
     const sim::World* world = nullptr;

@@ -231,18 +231,13 @@ std::size_t count_rows(Lines& lines) {
   return rows;
 }
 
-// Parses the data rows straight into the demonstration's columns (allocated for `rows`).
-template <typename Lines>
-void read_rows(Lines& lines, const Layout& layout, const std::string& source, std::size_t rows,
-               Demonstration& demo, std::vector<int>& row_lines) {
-  row_lines.assign(rows, 0);
-  std::string_view line;
-  while (lines.number() < layout.header_line && lines.next(line)) {
-  }
+// Destination column (contiguous, Eigen is column-major) of every header slot; nullptr for an
+// ignored column.
+std::vector<double*> column_destinations(const Layout& layout, std::size_t rows,
+                                         Demonstration& demo) {
   const std::size_t columns = layout.header.size();
   const auto t = static_cast<Eigen::Index>(rows);
   const auto n = demo.position.cols();
-  // Destination column (contiguous, Eigen is column-major) of every slot.
   std::vector<double*> dest(columns, nullptr);
   for (std::size_t c = 0; c < columns; ++c) {
     const int s = layout.slot[c];
@@ -257,7 +252,68 @@ void read_rows(Lines& lines, const Layout& layout, const std::string& source, st
       dest[c] = demo.pose.data() + (s - 1 - (layout.has_velocity ? 2 * n : n)) * t;
     }
   }
+  return dest;
+}
 
+// The number in one field of column `col`, or a FILE:LINE: field error. `offset` is the field's
+// byte offset in the file (named for long fields).
+double parse_field(std::string_view field, const Layout& layout, std::size_t col,
+                   const std::string& source, int ln, std::uint64_t offset) {
+  field = trim(field);
+  if (!field.empty() && field.front() == '+') field.remove_prefix(1);
+  double v = 0.0;
+  const auto result = std::from_chars(field.data(), field.data() + field.size(), v);
+  const bool whole = result.ptr == field.data() + field.size();
+  const std::string& name = layout.header[col];
+  if (result.ec != std::errc() || !whole || !std::isfinite(v)) {
+    if (field.empty()) fail(source, ln, name, "empty field");
+    std::string quoted = "'" + excerpt(field) + "'";
+    if (field.size() > 64) quoted += " at byte offset " + std::to_string(offset);
+    if (result.ec == std::errc::result_out_of_range && whole) {
+      fail(source, ln, name, quoted + " is out of range");
+    }
+    if (result.ec != std::errc() || !whole) fail(source, ln, name, quoted + " is not a number");
+    fail(source, ln, name, quoted + " is not finite");
+  }
+  // Bounded so that squares and sums over millions of samples stay finite: the value that
+  // would break the model is named here, not as a non-finite policy later.
+  const double bound = layout.slot[col] == 0 ? kMaxCsvTime : kMaxCsvValue;
+  if (!(std::abs(v) <= bound)) {
+    fail(source, ln, name,
+         "'" + excerpt(field) + "' is too large: |value| must be at most " +
+             detail::format_double(bound) +
+             (layout.slot[col] == 0 ? " s" : " (rad, rad/s or m)"));
+  }
+  return v;
+}
+
+// Time strictly increasing, by at least the minimum step, from row - 1 to row.
+void check_time_step(const Demonstration& demo, std::size_t row, const std::string& source,
+                     int ln) {
+  if (row == 0) return;
+  if (!(demo.time[row] > demo.time[row - 1])) {
+    fail(source, ln, "time",
+         "time " + detail::format_double(demo.time[row]) + " is not greater than the previous " +
+             detail::format_double(demo.time[row - 1]) + " (time must be strictly increasing)");
+  }
+  if (!(demo.time[row] - demo.time[row - 1] >= kMinCsvTimeStep)) {
+    fail(source, ln, "time",
+         "time step " + detail::format_double(demo.time[row] - demo.time[row - 1]) +
+             " s is shorter than the minimum " + detail::format_double(kMinCsvTimeStep) +
+             " s (sample rates up to 1 MHz)");
+  }
+}
+
+// Parses the data rows straight into the demonstration's columns (allocated for `rows`).
+template <typename Lines>
+void read_rows(Lines& lines, const Layout& layout, const std::string& source, std::size_t rows,
+               Demonstration& demo, std::vector<int>& row_lines) {
+  row_lines.assign(rows, 0);
+  std::string_view line;
+  while (lines.number() < layout.header_line && lines.next(line)) {
+  }
+  const std::size_t columns = layout.header.size();
+  const std::vector<double*> dest = column_destinations(layout, rows, demo);
   std::size_t row = 0;
   while (lines.next(line)) {
     if (line.empty() || is_skipped(line)) continue;
@@ -276,37 +332,9 @@ void read_rows(Lines& lines, const Layout& layout, const std::string& source, st
              std::to_string(found) + " fields, but the header has " + std::to_string(columns));
       }
       if (double* out = dest[col]) {
-        std::string_view field = trim(std::string_view(p, static_cast<std::size_t>(comma - p)));
-        if (!field.empty() && field.front() == '+') field.remove_prefix(1);
-        double v = 0.0;
-        const auto result = std::from_chars(field.data(), field.data() + field.size(), v);
-        const bool whole = result.ptr == field.data() + field.size();
-        if (result.ec != std::errc() || !whole || !std::isfinite(v)) {
-          const std::string& name = layout.header[col];
-          if (field.empty()) fail(source, ln, name, "empty field");
-          std::string quoted = "'" + excerpt(field) + "'";
-          if (field.size() > 64) {
-            quoted += " at byte offset " +
-                      std::to_string(lines.offset() + static_cast<std::uint64_t>(p - line.data()));
-          }
-          if (result.ec == std::errc::result_out_of_range && whole) {
-            fail(source, ln, name, quoted + " is out of range");
-          }
-          if (result.ec != std::errc() || !whole) {
-            fail(source, ln, name, quoted + " is not a number");
-          }
-          fail(source, ln, name, quoted + " is not finite");
-        }
-        // Bounded so that squares and sums over millions of samples stay finite: the value that
-        // would break the model is named here, not as a non-finite policy later.
-        const double bound = layout.slot[col] == 0 ? kMaxCsvTime : kMaxCsvValue;
-        if (!(std::abs(v) <= bound)) {
-          fail(source, ln, layout.header[col],
-               "'" + excerpt(field) + "' is too large: |value| must be at most " +
-                   detail::format_double(bound) +
-                   (layout.slot[col] == 0 ? " s" : " (rad, rad/s or m)"));
-        }
-        out[row] = v;
+        const std::string_view field(p, static_cast<std::size_t>(comma - p));
+        out[row] = parse_field(field, layout, col, source, ln,
+                               lines.offset() + static_cast<std::uint64_t>(p - line.data()));
       }
       ++col;
       if (comma == end) break;
@@ -316,17 +344,7 @@ void read_rows(Lines& lines, const Layout& layout, const std::string& source, st
       fail(source, ln, layout.header[col],
            std::to_string(col) + " fields, but the header has " + std::to_string(columns));
     }
-    if (row > 0 && !(demo.time[row] > demo.time[row - 1])) {
-      fail(source, ln, "time",
-           "time " + detail::format_double(demo.time[row]) + " is not greater than the previous " +
-               detail::format_double(demo.time[row - 1]) + " (time must be strictly increasing)");
-    }
-    if (row > 0 && !(demo.time[row] - demo.time[row - 1] >= kMinCsvTimeStep)) {
-      fail(source, ln, "time",
-           "time step " + detail::format_double(demo.time[row] - demo.time[row - 1]) +
-               " s is shorter than the minimum " + detail::format_double(kMinCsvTimeStep) +
-               " s (sample rates up to 1 MHz)");
-    }
+    check_time_step(demo, row, source, ln);
     row_lines[row] = ln;
     ++row;
   }

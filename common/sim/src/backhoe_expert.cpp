@@ -166,7 +166,6 @@ class CyclePlanner {
   // jittered waypoint cannot be reached.
   std::optional<std::vector<PlannedPhase>> plan(std::size_t cycle, Eigen::VectorXd& q, Rng& rng) {
     const Eigen::Vector3d& pile = place_.pile;
-    const Eigen::Vector3d& truck = place_.truck;
     const auto entry = solve(robot_, jittered(layout_.entry, rng, 0.008, 0.008, 0.05), pile);
     ObjectState pen = jittered(layout_.penetrate, rng, 0.006, 0.0, 0.05);
     pen[2] += rng.uniform(-0.006, 0.004);
@@ -178,39 +177,64 @@ class CyclePlanner {
 
     std::vector<PlannedPhase> out;
     const double v = 1.0 / style_.speed;  // delays scale with the operator's pace
+    add_dig(out, cycle, q, *entry, *penetrate, *drag, v, rng);
+    if (!add_curl(out, cycle, q, rng)) return std::nullopt;
+    add_lift(out, cycle, q, rng);
+    if (!add_carry_and_dump(out, cycle, q, v, rng)) return std::nullopt;
+    for (const PlannedPhase& p : out) {
+      if (!within_limits(p.q_to)) return std::nullopt;
+    }
+    return out;
+  }
+
+ private:
+  // approach, penetrate and drag, to the solved joint targets; `v` scales the delays [s].
+  void add_dig(std::vector<PlannedPhase>& out, std::size_t cycle, Eigen::VectorXd& q,
+               const Eigen::VectorXd& entry, const Eigen::VectorXd& penetrate,
+               const Eigen::VectorXd& drag, double v, Rng& rng) const {
     // approach: swing leads, boom, arm and bucket join in.
     add(out, kApproach, cycle, kTruck, q,
-        {{kSwing, (*entry)[kSwing], 0.0, peak(rng, 0.75, 1.0)},
-         {kBoom, (*entry)[kBoom], v * rng.uniform(0.05, 0.3), peak(rng, 0.6, 0.9)},
-         {kArm, (*entry)[kArm], v * rng.uniform(0.1, 0.4), peak(rng, 0.6, 0.95)},
-         {kBucket, (*entry)[kBucket], v * rng.uniform(0.1, 0.5), peak(rng, 0.5, 0.85)}},
+        {{kSwing, entry[kSwing], 0.0, peak(rng, 0.75, 1.0)},
+         {kBoom, entry[kBoom], v * rng.uniform(0.05, 0.3), peak(rng, 0.6, 0.9)},
+         {kArm, entry[kArm], v * rng.uniform(0.1, 0.4), peak(rng, 0.6, 0.95)},
+         {kBucket, entry[kBucket], v * rng.uniform(0.1, 0.5), peak(rng, 0.5, 0.85)}},
         handoff(style_, rng, 0.8), Gate::kNone, rng);
     // penetrate: boom down into the heap, the bucket set to the drag attitude.
     add(out, kPenetrate, cycle, kPile, q,
-        {{kBoom, (*penetrate)[kBoom], 0.0, peak(rng, 0.45, 0.7)},
-         {kArm, (*penetrate)[kArm], v * rng.uniform(0.0, 0.2), peak(rng, 0.4, 0.7)},
-         {kBucket, (*penetrate)[kBucket], v * rng.uniform(0.0, 0.2), peak(rng, 0.4, 0.7)},
-         {kSwing, (*penetrate)[kSwing], 0.0, 0.4}},
+        {{kBoom, penetrate[kBoom], 0.0, peak(rng, 0.45, 0.7)},
+         {kArm, penetrate[kArm], v * rng.uniform(0.0, 0.2), peak(rng, 0.4, 0.7)},
+         {kBucket, penetrate[kBucket], v * rng.uniform(0.0, 0.2), peak(rng, 0.4, 0.7)},
+         {kSwing, penetrate[kSwing], 0.0, 0.4}},
         handoff(style_, rng, 0.88), Gate::kNone, rng);
     // drag: the arm pulls the bucket toward the machine, boom and bucket feathered.
     add(out, kDrag, cycle, kPile, q,
-        {{kArm, (*drag)[kArm], 0.0, peak(rng, 0.6, 0.9)},
-         {kBoom, (*drag)[kBoom], v * rng.uniform(0.2, 0.45), peak(rng, 0.3, 0.5)},
-         {kBucket, (*drag)[kBucket], v * rng.uniform(0.15, 0.4), peak(rng, 0.35, 0.6)}},
+        {{kArm, drag[kArm], 0.0, peak(rng, 0.6, 0.9)},
+         {kBoom, drag[kBoom], v * rng.uniform(0.2, 0.45), peak(rng, 0.3, 0.5)},
+         {kBucket, drag[kBucket], v * rng.uniform(0.15, 0.4), peak(rng, 0.35, 0.6)}},
         handoff(style_, rng, 0.7), Gate::kDragged, rng);
+  }
+
+  // curl; false when the bucket cannot curl past the retaining angle with a margin.
+  bool add_curl(std::vector<PlannedPhase>& out, std::size_t cycle, Eigen::VectorXd& q,
+                Rng& rng) const {
     // curl: bucket closed past the retaining angle while the arm is still coming in.
     // The curl stops short of a tip pointing straight back (pitch -pi), where the pitch read
     // from the machine would jump to +pi.
     const double arm_in = q[kArm] - rng.uniform(0.0, 0.1);
     const double curl = std::min(rules_.retain_curl + rng.uniform(0.15, 0.3),
                                  q[kBoom] + arm_in - kMostCurledPitch);
-    if (curl < rules_.retain_curl + kCurlMargin + 0.05) return std::nullopt;
+    if (curl < rules_.retain_curl + kCurlMargin + 0.05) return false;
     add(out, kCurl, cycle, kPile, q,
         {{kBucket, rules_.curl_sign * curl, 0.0, peak(rng, 0.7, 1.0)},
          {kArm, arm_in, 0.0, peak(rng, 0.4, 0.7)}},
         handoff(style_, rng, 0.6), Gate::kCurled, rng);
+    return true;
+  }
+
+  // lift: boom up until the bucket is well clear of the heap.
+  void add_lift(std::vector<PlannedPhase>& out, std::size_t cycle, Eigen::VectorXd& q,
+                Rng& rng) const {
     // lift: boom up out of the heap.
-    // lift: boom up until the bucket is well clear of the heap.
     const double clear = place_.pile.z() + rules_.zone_height + rng.uniform(0.05, 0.09);
     Eigen::VectorXd lifted = q;
     lifted[kBoom] += 0.3;
@@ -220,6 +244,12 @@ class CyclePlanner {
     }
     add(out, kLift, cycle, kPile, q, {{kBoom, lifted[kBoom], 0.0, peak(rng, 0.75, 1.0)}},
         handoff(style_, rng, 0.3), Gate::kCleared, rng);
+  }
+
+  // swing_to_truck and dump; false when the carry pose above the truck cannot be reached.
+  bool add_carry_and_dump(std::vector<PlannedPhase>& out, std::size_t cycle, Eigen::VectorXd& q,
+                          double v, Rng& rng) const {
+    const Eigen::Vector3d& truck = place_.truck;
     // swing_to_truck: swing leads; boom to the carry height, arm to the truck's reach, the
     // bucket keeping the carry pitch of the lift.
     // The operator aims the bucket pivot a little short of the bed centre: opening the bucket
@@ -232,7 +262,7 @@ class CyclePlanner {
                     rng.uniform(layout_.truck_clearance[0], layout_.truck_clearance[1]),
                     carry_pitch),
         truck);
-    if (!above) return std::nullopt;
+    if (!above) return false;
     add(out, kSwingToTruck, cycle, kPile, q,
         {{kSwing, (*above)[kSwing], 0.0, peak(rng, 0.8, 1.0)},
          {kBoom, (*above)[kBoom], v * rng.uniform(0.0, 0.3), peak(rng, 0.5, 0.8)},
@@ -248,13 +278,9 @@ class CyclePlanner {
         {{kBucket, open_bucket, 0.0, peak(rng, 0.75, 1.0)},
          {kArm, arm_out, v * rng.uniform(0.3, 0.6), peak(rng, 0.3, 0.5)}},
         handoff(style_, rng, 0.85), Gate::kReleased, rng);
-    for (const PlannedPhase& p : out) {
-      if (!within_limits(p.q_to)) return std::nullopt;
-    }
-    return out;
+    return true;
   }
 
- private:
   double peak(Rng& rng, double lo, double hi) const {
     return std::min(1.0, style_.speed * rng.uniform(lo, hi));
   }
@@ -567,6 +593,82 @@ void validate(const SimOptions& o) {
 constexpr int kMaxDemoAttempts = 40;
 constexpr int kMaxCycleDraws = 100;
 
+// Every cycle's phases, each cycle redrawn up to kMaxCycleDraws times; nullopt when a cycle
+// cannot be planned.
+std::optional<std::vector<PlannedPhase>> plan_cycles(CyclePlanner& planner,
+                                                     const Placement& placement,
+                                                     std::size_t cycles, Rng& rng) {
+  std::vector<PlannedPhase> phases;
+  Eigen::VectorXd q = placement.start;
+  for (std::size_t c = 0; c < cycles; ++c) {
+    std::optional<std::vector<PlannedPhase>> cycle;
+    for (int draw = 0; draw < kMaxCycleDraws && !cycle; ++draw) {
+      Eigen::VectorXd qc = q;
+      cycle = planner.plan(c, qc, rng);
+      if (cycle) q = qc;
+    }
+    if (!cycle) return std::nullopt;
+    phases.insert(phases.end(), cycle->begin(), cycle->end());
+  }
+  return phases;
+}
+
+// The demonstration (sensor readings with drifting noise) and its ground truth from a
+// recording of the closed-loop expert.
+SimulatedDemo demo_from_recording(const RobotModel& robot, const SimOptions& options,
+                                  std::size_t index, const TruckTask& task, double sample_period,
+                                  double speed, Recording& rec) {
+  const double dt = sample_period;
+  SimulatedDemo out;
+  out.speed_factor = speed;
+  const std::size_t samples = rec.q.size();
+  const auto rows = static_cast<Eigen::Index>(samples);
+  const auto cols = static_cast<Eigen::Index>(robot.dof());
+  Demonstration& demo = out.demo;
+  demo.name = demo_name(index);
+  demo.objects = task.objects();
+  demo.time.resize(samples);
+  for (std::size_t i = 0; i < samples; ++i) demo.time[i] = static_cast<double>(i) * dt;
+  out.true_position.resize(rows, cols);
+  out.true_velocity.resize(rows, cols);
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    out.true_position.row(i) = rec.q[static_cast<std::size_t>(i)].transpose();
+    out.true_velocity.row(i) = rec.v[static_cast<std::size_t>(i)].transpose();
+  }
+  Rng noise(derive_seed(options.seed, index, kNoiseStream));
+  const double p = options.position_noise, v = options.velocity_noise;
+  std::vector<DriftingSensor> pos_sensor, vel_sensor;
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    pos_sensor.emplace_back(p, 0.5 * p, 0.75 * p, dt, noise);
+    vel_sensor.emplace_back(0.5 * v, 0.75 * v, 0.0, dt, noise);
+  }
+  demo.position.resize(rows, cols);
+  demo.velocity.resize(rows, cols);
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    for (Eigen::Index j = 0; j < cols; ++j) {
+      const auto js = static_cast<std::size_t>(j);
+      demo.position(i, j) = pos_sensor[js].read(out.true_position(i, j), noise);
+      demo.velocity(i, j) = vel_sensor[js].read(out.true_velocity(i, j), noise);
+    }
+  }
+  demo.pose = poses_from_positions(robot, demo.position);
+  out.true_pose = poses_from_positions(robot, out.true_position);
+  out.true_primitive.resize(samples);
+  for (std::size_t i = 0; i < samples; ++i) {
+    out.true_primitive[i] = true_primitive(robot, rec.v[i].data());
+  }
+  out.phase_starts = std::move(rec.starts);
+  // Every phase owns at least one sample, also when one hands off on its first sample.
+  for (std::size_t k = 1; k < out.phase_starts.size(); ++k) {
+    out.phase_starts[k].sample =
+        std::min(std::max(out.phase_starts[k].sample, out.phase_starts[k - 1].sample + 1),
+                 samples - 1);
+  }
+  out.phase.assign(samples, out.phase_starts.front().phase);
+  label_phases(out);
+  return out;
+}
+
 SimulatedDemo make_demo(const RobotModel& robot, const SimOptions& options, std::size_t index) {
   const Layout layout;
   const DragParams rules = backhoe_drag_params();
@@ -575,23 +677,8 @@ SimulatedDemo make_demo(const RobotModel& robot, const SimOptions& options, std:
     const Placement placement = draw_feasible_placement(robot, layout, rng);
     const Style style = draw_style(rng);
     CyclePlanner planner(robot, layout, rules, placement, style);
-    std::vector<PlannedPhase> phases;
-    Eigen::VectorXd q = placement.start;
-    bool planned = true;
-    for (std::size_t c = 0; c < options.cycles && planned; ++c) {
-      std::optional<std::vector<PlannedPhase>> cycle;
-      for (int draw = 0; draw < kMaxCycleDraws && !cycle; ++draw) {
-        Eigen::VectorXd qc = q;
-        cycle = planner.plan(c, qc, rng);
-        if (cycle) q = qc;
-      }
-      if (!cycle) {
-        planned = false;
-        break;
-      }
-      phases.insert(phases.end(), cycle->begin(), cycle->end());
-    }
-    if (!planned) continue;
+    const auto phases = plan_cycles(planner, placement, options.cycles, rng);
+    if (!phases) continue;
     const std::string pattern = rng.bernoulli(0.5) ? "iso" : "sae";
     auto plant = make_backhoe_plant(robot, pattern);
     TruckTask task;
@@ -603,59 +690,11 @@ SimulatedDemo make_demo(const RobotModel& robot, const SimOptions& options, std:
     Recording rec;
     const double rest_before = rng.uniform(0.4, 0.8);
     const double rest_after = rng.uniform(0.4, 0.8);
-    if (!op.run(phases, rest_before, rest_after, rec)) continue;
+    if (!op.run(*phases, rest_before, rest_after, rec)) continue;
     if (rec.dumps != options.cycles || rec.spills != 0) continue;
 
-    // Recording done: build the demonstration and its ground truth.
-    SimulatedDemo out;
-    out.speed_factor = style.speed;
-    const std::size_t samples = rec.q.size();
-    const auto rows = static_cast<Eigen::Index>(samples);
-    const auto cols = static_cast<Eigen::Index>(robot.dof());
-    Demonstration& demo = out.demo;
-    demo.name = demo_name(index);
-    demo.objects = task.objects();
-    demo.time.resize(samples);
-    const double dt = plant->sample_period();
-    for (std::size_t i = 0; i < samples; ++i) demo.time[i] = static_cast<double>(i) * dt;
-    out.true_position.resize(rows, cols);
-    out.true_velocity.resize(rows, cols);
-    for (Eigen::Index i = 0; i < rows; ++i) {
-      out.true_position.row(i) = rec.q[static_cast<std::size_t>(i)].transpose();
-      out.true_velocity.row(i) = rec.v[static_cast<std::size_t>(i)].transpose();
-    }
-    Rng noise(derive_seed(options.seed, index, kNoiseStream));
-    const double p = options.position_noise, v = options.velocity_noise;
-    std::vector<DriftingSensor> pos_sensor, vel_sensor;
-    for (Eigen::Index j = 0; j < cols; ++j) {
-      pos_sensor.emplace_back(p, 0.5 * p, 0.75 * p, dt, noise);
-      vel_sensor.emplace_back(0.5 * v, 0.75 * v, 0.0, dt, noise);
-    }
-    demo.position.resize(rows, cols);
-    demo.velocity.resize(rows, cols);
-    for (Eigen::Index i = 0; i < rows; ++i) {
-      for (Eigen::Index j = 0; j < cols; ++j) {
-        const auto js = static_cast<std::size_t>(j);
-        demo.position(i, j) = pos_sensor[js].read(out.true_position(i, j), noise);
-        demo.velocity(i, j) = vel_sensor[js].read(out.true_velocity(i, j), noise);
-      }
-    }
-    demo.pose = poses_from_positions(robot, demo.position);
-    out.true_pose = poses_from_positions(robot, out.true_position);
-    out.true_primitive.resize(samples);
-    for (std::size_t i = 0; i < samples; ++i) {
-      out.true_primitive[i] = true_primitive(robot, rec.v[i].data());
-    }
-    out.phase_starts = std::move(rec.starts);
-    // Every phase owns at least one sample, also when one hands off on its first sample.
-    for (std::size_t k = 1; k < out.phase_starts.size(); ++k) {
-      out.phase_starts[k].sample =
-          std::min(std::max(out.phase_starts[k].sample, out.phase_starts[k - 1].sample + 1),
-                   samples - 1);
-    }
-    out.phase.assign(samples, out.phase_starts.front().phase);
-    label_phases(out);
-    return out;
+    return demo_from_recording(robot, options, index, task, plant->sample_period(), style.speed,
+                               rec);
   }
   throw std::runtime_error("simulate_backhoe: demo " + std::to_string(index) +
                            " did not load the truck in every cycle after " +

@@ -182,65 +182,79 @@ class TruckPlanner {
     Eigen::VectorXd q = plan.rest;
     for (std::size_t c = 0; c < cycles; ++c) {
       *failed = c;
-      const CycleDraw& d = draws[c];
-      const Eigen::VectorXd& qd = dig[c];
-      const Eigen::VectorXd& next_dig = dig[c + 1];
-
-      if (q[kBoom] - qd[kBoom] < kMinMove) return std::nullopt;
-      add(plan, kLowerPile, c, kPile, {{kBoom, qd[kBoom]}}, q);
-      if (qd[kArm] - q[kArm] < kMinMove) return std::nullopt;
-      add(plan, kReach, c, kPile, {{kArm, qd[kArm]}}, q);
-      // The dump left the bucket at this dig's entry angle and the swing aimed at it, so the
-      // tool is exactly at the dig-entry waypoint now.
-      const auto fill = solve_fill(q, d);
-      if (!fill) return std::nullopt;
-      add(plan, kDig, c, kPile, {{kArm, (*fill)[kArm]}, {kBucket, (*fill)[kBucket]}}, q);
-      add(plan, kLift, c, kPile, {{kBoom, q[kBoom] + d.lift}}, q);
-      if (!within_limits(robot_, q)) return std::nullopt;
-
-      Eigen::VectorXd qt = q;
-      const Pose above = from_object_frame(d.above_truck, truck_);
-      qt[kSwing] = std::atan2(above.y(), above.x());
-      const ObjectState miss =
-          detail::solve_phase_joints(robot_, qt, {std::size_t{kSwing}, std::size_t{kBoom}},
-                                     d.above_truck, truck_, kTruckWeights);
-      if (!truck_reached(miss) || qt[kSwing] - q[kSwing] < kMinMove ||
-          qt[kBoom] - q[kBoom] < kMinBoomMove) {
+      if (!add_at_pile(plan, c, draws[c], dig[c], q)) return std::nullopt;
+      if (!add_at_truck(plan, c, draws[c], dig[c + 1], draws[c + 1].above_pile, q)) {
         return std::nullopt;
       }
-      add(plan, kSwingToTruck, c, kPile, {{kSwing, qt[kSwing]}, {kBoom, qt[kBoom]}}, q);
-
-      Eigen::VectorXd qu = q;
-      const ObjectState miss_dump = detail::solve_phase_joints(robot_, qu, {std::size_t{kBoom}},
-                                                               d.dump, truck_, kTruckWeights);
-      if (!truck_reached(miss_dump)) return std::nullopt;
-      if (q[kBoom] - qu[kBoom] < kMinMove) return std::nullopt;
-      add(plan, kLowerTruck, c, kTruck, {{kBoom, qu[kBoom]}}, q);
-
-      // Dumping opens the bucket to the next dig's entry angle and carries the arm part of the
-      // way back out (`reach` does the rest at the pile); the bucket leads: 2221, then 2211.
-      const double arm_out = q[kArm] + d.dump_share * (next_dig[kArm] - q[kArm]);
-      if (arm_out - q[kArm] < kMinBoomMove || next_dig[kBucket] - q[kBucket] < kMinMove) {
-        return std::nullopt;
-      }
-      add(plan, kDump, c, kTruck, {{kBucket, next_dig[kBucket]}, {kArm, arm_out, Timing::kAfter}},
-          q);
-      add(plan, kRaise, c, kTruck, {{kBoom, q[kBoom] + d.raise}}, q);
-      if (!within_limits(robot_, q)) return std::nullopt;
-
-      const double boom_above = next_dig[kBoom] + draws[c + 1].above_pile;
-      if (q[kSwing] - next_dig[kSwing] < kMinMove || q[kBoom] - boom_above < kMinBoomMove) {
-        return std::nullopt;
-      }
-      // Boom down while the swing is ending: 3222 then 3322.
-      add(plan, kSwingToPile, c, kTruck,
-          {{kSwing, next_dig[kSwing]}, {kBoom, boom_above, Timing::kEnd}}, q);
-      if (!within_limits(robot_, q)) return std::nullopt;
     }
     return plan;
   }
 
  private:
+  // lower_pile, reach, dig and lift of cycle c from q (updated) to the dig entry qd; false when
+  // a motion would be too short to show its primitive or leave the joint limits.
+  bool add_at_pile(Plan& plan, std::size_t c, const CycleDraw& d, const Eigen::VectorXd& qd,
+                   Eigen::VectorXd& q) {
+    if (q[kBoom] - qd[kBoom] < kMinMove) return false;
+    add(plan, kLowerPile, c, kPile, {{kBoom, qd[kBoom]}}, q);
+    if (qd[kArm] - q[kArm] < kMinMove) return false;
+    add(plan, kReach, c, kPile, {{kArm, qd[kArm]}}, q);
+    // The dump left the bucket at this dig's entry angle and the swing aimed at it, so the
+    // tool is exactly at the dig-entry waypoint now.
+    const auto fill = solve_fill(q, d);
+    if (!fill) return false;
+    add(plan, kDig, c, kPile, {{kArm, (*fill)[kArm]}, {kBucket, (*fill)[kBucket]}}, q);
+    add(plan, kLift, c, kPile, {{kBoom, q[kBoom] + d.lift}}, q);
+    if (!within_limits(robot_, q)) return false;
+    return true;
+  }
+
+  // swing_to_truck, lower_truck, dump, raise and swing_to_pile of cycle c, ending above the
+  // next dig entry next_dig (boom next_above_pile [rad] higher); false as for add_at_pile.
+  bool add_at_truck(Plan& plan, std::size_t c, const CycleDraw& d,
+                    const Eigen::VectorXd& next_dig, double next_above_pile,
+                    Eigen::VectorXd& q) {
+    Eigen::VectorXd qt = q;
+    const Pose above = from_object_frame(d.above_truck, truck_);
+    qt[kSwing] = std::atan2(above.y(), above.x());
+    const ObjectState miss =
+        detail::solve_phase_joints(robot_, qt, {std::size_t{kSwing}, std::size_t{kBoom}},
+                                   d.above_truck, truck_, kTruckWeights);
+    if (!truck_reached(miss) || qt[kSwing] - q[kSwing] < kMinMove ||
+        qt[kBoom] - q[kBoom] < kMinBoomMove) {
+      return false;
+    }
+    add(plan, kSwingToTruck, c, kPile, {{kSwing, qt[kSwing]}, {kBoom, qt[kBoom]}}, q);
+
+    Eigen::VectorXd qu = q;
+    const ObjectState miss_dump = detail::solve_phase_joints(robot_, qu, {std::size_t{kBoom}},
+                                                             d.dump, truck_, kTruckWeights);
+    if (!truck_reached(miss_dump)) return false;
+    if (q[kBoom] - qu[kBoom] < kMinMove) return false;
+    add(plan, kLowerTruck, c, kTruck, {{kBoom, qu[kBoom]}}, q);
+
+    // Dumping opens the bucket to the next dig's entry angle and carries the arm part of the
+    // way back out (`reach` does the rest at the pile); the bucket leads: 2221, then 2211.
+    const double arm_out = q[kArm] + d.dump_share * (next_dig[kArm] - q[kArm]);
+    if (arm_out - q[kArm] < kMinBoomMove || next_dig[kBucket] - q[kBucket] < kMinMove) {
+      return false;
+    }
+    add(plan, kDump, c, kTruck, {{kBucket, next_dig[kBucket]}, {kArm, arm_out, Timing::kAfter}},
+        q);
+    add(plan, kRaise, c, kTruck, {{kBoom, q[kBoom] + d.raise}}, q);
+    if (!within_limits(robot_, q)) return false;
+
+    const double boom_above = next_dig[kBoom] + next_above_pile;
+    if (q[kSwing] - next_dig[kSwing] < kMinMove || q[kBoom] - boom_above < kMinBoomMove) {
+      return false;
+    }
+    // Boom down while the swing is ending: 3222 then 3322.
+    add(plan, kSwingToPile, c, kTruck,
+        {{kSwing, next_dig[kSwing]}, {kBoom, boom_above, Timing::kEnd}}, q);
+    if (!within_limits(robot_, q)) return false;
+    return true;
+  }
+
   struct Target {
     Eigen::Index joint;
     double value;

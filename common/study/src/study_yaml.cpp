@@ -110,6 +110,80 @@ class Parser {
   std::string source_;
 };
 
+using N = const YAML::Node&;
+using S = const std::string&;
+using Keys = std::vector<std::pair<std::string, Parser::Handler>>;
+
+// The keys of each section of config/study.yaml (docs/study.md), each with its range check.
+Keys study_keys(const Parser& p, StudyConfig& c) {
+  return {
+    {"cycles", [&](N n, int l, S f) {
+      c.cycles = p.count(n, l, f);
+      if (c.cycles == 0) p.fail(l, f, "must be at least 1");
+    }},
+    {"retention_cycles", [&](N n, int l, S f) { c.retention_cycles = p.count(n, l, f); }},
+    {"max_cycle_time", [&](N n, int l, S f) { c.max_cycle_time = p.positive(n, l, f); }},
+    {"velocity_noise", [&](N n, int l, S f) { c.velocity_noise = p.non_negative(n, l, f); }},
+    {"dead_zone", [&](N n, int l, S f) {
+      c.dead_zone = p.non_negative(n, l, f);
+      if (c.dead_zone >= 1.0) p.fail(l, f, "must be below 1");
+    }},
+    {"pattern", [&](N n, int l, S f) { c.pattern = p.text(n, l, f); }},
+    {"demos", [&](N n, int l, S f) {
+      c.demos = p.count(n, l, f);
+      if (c.demos == 0) p.fail(l, f, "must be at least 1");
+    }},
+    {"demo_cycles", [&](N n, int l, S f) {
+      c.demo_cycles = p.count(n, l, f);
+      if (c.demo_cycles == 0) p.fail(l, f, "must be at least 1");
+    }},
+    {"demo_seed", [&](N n, int l, S f) { c.demo_seed = p.count(n, l, f); }},
+  };
+}
+
+Keys plant_keys(const Parser& p, sim::PlantParams& pl) {
+  return {
+    {"hydraulic_lag", [&](N n, int l, S f) { pl.hydraulic_lag = p.non_negative(n, l, f); }},
+    {"dig_radius", [&](N n, int l, S f) { pl.dig_radius = p.positive(n, l, f); }},
+    {"dig_height", [&](N n, int l, S f) { pl.dig_height = p.positive(n, l, f); }},
+    {"fill_curl", [&](N n, int l, S f) { pl.fill_curl = p.positive(n, l, f); }},
+    {"dump_open", [&](N n, int l, S f) { pl.dump_open = p.positive(n, l, f); }},
+    {"bed_half_length", [&](N n, int l, S f) { pl.bed_half_length = p.positive(n, l, f); }},
+    {"bed_half_width", [&](N n, int l, S f) { pl.bed_half_width = p.positive(n, l, f); }},
+  };
+}
+
+Keys novice_keys(const Parser& p, sim::NoviceParams& nv) {
+  auto probability = [&p](sim::Range& r) {
+    return [&p, &r](N n, int l, S f) { r = p.range(n, l, f, 0.0, 1.0); };
+  };
+  auto span = [&p](sim::Range& r, double max) {
+    return [&p, &r, max](N n, int l, S f) { r = p.range(n, l, f, 0.0, max); };
+  };
+  return {
+    {"reaction_time", span(nv.reaction_time, 5.0)},
+    {"stick_confusion", probability(nv.stick_confusion)},
+    {"direction_error", probability(nv.direction_error)},
+    {"slip_probability", probability(nv.slip_probability)},
+    {"gain", span(nv.gain, 10.0)},
+    {"max_deflection", span(nv.max_deflection, 1.0)},
+    {"gain_noise", span(nv.gain_noise, 1.0)},
+    {"hesitation_probability", probability(nv.hesitation_probability)},
+    {"hesitation_time", span(nv.hesitation_time, 30.0)},
+    {"notice_probability", probability(nv.notice_probability)},
+    {"learning_rate", probability(nv.learning_rate)},
+    {"dump_clearance", span(nv.dump_clearance, 1.0)},
+    {"perception_sd", span(nv.perception_sd, 0.5)},
+    {"tolerance", span(nv.tolerance, 10.0)},
+    {"concurrency", probability(nv.concurrency)},
+    {"attention", probability(nv.attention)},
+    {"compliance", probability(nv.compliance)},
+    {"retention", probability(nv.retention)},
+    {"imitation", probability(nv.imitation)},
+    {"commitment", span(nv.commitment, 30.0)},
+  };
+}
+
 }  // namespace
 
 StudyConfig parse_study_config(const std::string& text, const std::string& source_name,
@@ -124,76 +198,11 @@ StudyConfig parse_study_config(const std::string& text, const std::string& sourc
   }
   StudyConfig c = defaults;
   if (!doc.IsDefined() || doc.IsNull()) return c;  // an empty file keeps every default
-  using N = const YAML::Node&;
-  using S = const std::string&;
-  auto& pl = c.plant;
-  auto& nv = c.novice;
-  auto probability = [&](sim::Range& r) {
-    return [&p, &r](N n, int l, S f) { r = p.range(n, l, f, 0.0, 1.0); };
-  };
-  auto span = [&](sim::Range& r, double max) {
-    return [&p, &r, max](N n, int l, S f) { r = p.range(n, l, f, 0.0, max); };
-  };
   p.section(doc, 1, "", {
-    {"study", [&](N s, int line, S name) {
-      p.section(s, line, name, {
-        {"cycles", [&](N n, int l, S f) {
-          c.cycles = p.count(n, l, f);
-          if (c.cycles == 0) p.fail(l, f, "must be at least 1");
-        }},
-        {"retention_cycles", [&](N n, int l, S f) { c.retention_cycles = p.count(n, l, f); }},
-        {"max_cycle_time", [&](N n, int l, S f) { c.max_cycle_time = p.positive(n, l, f); }},
-        {"velocity_noise", [&](N n, int l, S f) { c.velocity_noise = p.non_negative(n, l, f); }},
-        {"dead_zone", [&](N n, int l, S f) {
-          c.dead_zone = p.non_negative(n, l, f);
-          if (c.dead_zone >= 1.0) p.fail(l, f, "must be below 1");
-        }},
-        {"pattern", [&](N n, int l, S f) { c.pattern = p.text(n, l, f); }},
-        {"demos", [&](N n, int l, S f) {
-          c.demos = p.count(n, l, f);
-          if (c.demos == 0) p.fail(l, f, "must be at least 1");
-        }},
-        {"demo_cycles", [&](N n, int l, S f) {
-          c.demo_cycles = p.count(n, l, f);
-          if (c.demo_cycles == 0) p.fail(l, f, "must be at least 1");
-        }},
-        {"demo_seed", [&](N n, int l, S f) { c.demo_seed = p.count(n, l, f); }},
-      });
-    }},
-    {"plant", [&](N s, int line, S name) {
-      p.section(s, line, name, {
-        {"hydraulic_lag", [&](N n, int l, S f) { pl.hydraulic_lag = p.non_negative(n, l, f); }},
-        {"dig_radius", [&](N n, int l, S f) { pl.dig_radius = p.positive(n, l, f); }},
-        {"dig_height", [&](N n, int l, S f) { pl.dig_height = p.positive(n, l, f); }},
-        {"fill_curl", [&](N n, int l, S f) { pl.fill_curl = p.positive(n, l, f); }},
-        {"dump_open", [&](N n, int l, S f) { pl.dump_open = p.positive(n, l, f); }},
-        {"bed_half_length", [&](N n, int l, S f) { pl.bed_half_length = p.positive(n, l, f); }},
-        {"bed_half_width", [&](N n, int l, S f) { pl.bed_half_width = p.positive(n, l, f); }},
-      });
-    }},
+    {"study", [&](N s, int line, S name) { p.section(s, line, name, study_keys(p, c)); }},
+    {"plant", [&](N s, int line, S name) { p.section(s, line, name, plant_keys(p, c.plant)); }},
     {"novice", [&](N s, int line, S name) {
-      p.section(s, line, name, {
-        {"reaction_time", span(nv.reaction_time, 5.0)},
-        {"stick_confusion", probability(nv.stick_confusion)},
-        {"direction_error", probability(nv.direction_error)},
-        {"slip_probability", probability(nv.slip_probability)},
-        {"gain", span(nv.gain, 10.0)},
-        {"max_deflection", span(nv.max_deflection, 1.0)},
-        {"gain_noise", span(nv.gain_noise, 1.0)},
-        {"hesitation_probability", probability(nv.hesitation_probability)},
-        {"hesitation_time", span(nv.hesitation_time, 30.0)},
-        {"notice_probability", probability(nv.notice_probability)},
-        {"learning_rate", probability(nv.learning_rate)},
-        {"dump_clearance", span(nv.dump_clearance, 1.0)},
-        {"perception_sd", span(nv.perception_sd, 0.5)},
-        {"tolerance", span(nv.tolerance, 10.0)},
-        {"concurrency", probability(nv.concurrency)},
-        {"attention", probability(nv.attention)},
-        {"compliance", probability(nv.compliance)},
-        {"retention", probability(nv.retention)},
-        {"imitation", probability(nv.imitation)},
-        {"commitment", span(nv.commitment, 30.0)},
-      });
+      p.section(s, line, name, novice_keys(p, c.novice));
     }},
   });
   if (c.novice.reaction_time.lo <= 0.0) {

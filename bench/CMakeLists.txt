@@ -9,8 +9,13 @@ if(TARGET bench_study)
   target_link_libraries(bench_study PRIVATE coteach_study)
 endif()
 
-# bench_dds: the DDS services as processes (docs/performance.md, "DDS services"); a plain main.
+# bench_dds: the DDS services as processes (docs/performance.md, "DDS services"); a plain main
+# in bench_dds.cpp, one file per measurement (dds_round_trip, dds_hot_swap, dds_memory), the
+# report (dds_report) and their shared fixture (dds_fixture.hpp/.cpp). Named dds_*, so the glob
+# above does not make executables of them.
 if(TARGET bench_dds)
+  target_sources(bench_dds PRIVATE dds_fixture.cpp dds_round_trip.cpp dds_hot_swap.cpp
+    dds_memory.cpp dds_report.cpp)
   target_link_libraries(bench_dds PRIVATE coteach_policy_server coteach_sim
     nlohmann_json::nlohmann_json CLI11::CLI11)
   target_include_directories(bench_dds PRIVATE ${PROJECT_SOURCE_DIR}/tests/dds)  # ChildProcess

@@ -60,7 +60,12 @@ foreach(t IN ITEMS test_study_stats test_study_metrics test_study_run test_study
   endif()
 endforeach()
 
-# Operator display tier: view unit tests, simulator joystick bench, browser tests.
+# The policy server's hot-swap rules (services/policy_server/policy_switch.*): no DDS
+# participant, so unit tier; its trained policies are the policy server tests' fixture.
+target_link_libraries(test_policy_switch PRIVATE coteach_policy_server)
+target_include_directories(test_policy_switch PRIVATE ${PROJECT_SOURCE_DIR}/tests/dds)
+
+# Operator display tier: view unit tests and browser tests.
 add_subdirectory(browser)
 
 # Mutation check (docs/testing.md): a small fixed subset of tests/mutation/mutants.txt, each

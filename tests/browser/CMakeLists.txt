@@ -1,7 +1,7 @@
-# Operator display tier (docs/display.md): the view logic without a browser (unit), the
-# simulator's joystick topic with the real coteach-sim (dds), and browser tests: the real
-# coteach-display serving its page to a headless Debian Chromium driven by playwright-core,
-# fed over loopback DDS by coteach-display-feeder (browser). DDS domains 200-209.
+# Operator display tier (docs/display.md): the view logic without a browser (unit) and browser
+# tests: the real coteach-display serving its page to a headless Debian Chromium driven by
+# playwright-core, fed over loopback DDS by coteach-display-feeder (browser). DDS domains 200-209
+# (200-206 here; 208-209: the simulator's joystick topic, tests/dds/test_sim_joystick.cpp).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -13,15 +13,6 @@ add_executable(test_display_view test_display_view.cpp)
 target_link_libraries(test_display_view PRIVATE coteach_display coteach_io GTest::gtest_main)
 target_compile_definitions(test_display_view PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_display_view DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
-
-add_executable(test_sim_joystick test_sim_joystick.cpp)
-target_include_directories(test_sim_joystick PRIVATE ${PROJECT_SOURCE_DIR}/tests/dds)
-target_link_libraries(test_sim_joystick PRIVATE coteach_sim_node coteach_io GTest::gtest_main)
-target_compile_definitions(test_sim_joystick PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  COTEACH_SIM_EXE="$<TARGET_FILE:coteach-sim>")
-add_dependencies(test_sim_joystick coteach-sim)
-gtest_discover_tests(test_sim_joystick WORKING_DIRECTORY ${display_test_dir} DISCOVERY_TIMEOUT 30
-  PROPERTIES LABELS dds TIMEOUT 60 ENVIRONMENT_MODIFICATION "${display_test_env}")
 
 # Test tool: publishes scripted instructions and joystick samples (commands on stdin).
 add_executable(coteach-display-feeder display_feeder.cpp)

@@ -30,13 +30,6 @@ target_link_libraries(test_app_wire PRIVATE coteach_app GTest::gtest_main)
 gtest_discover_tests(test_app_wire WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS unit TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 
-# Pure hot-swap logic: no DDS traffic, but kept with the service's other tests.
-add_executable(test_policy_switch test_policy_switch.cpp)
-target_link_libraries(test_policy_switch PRIVATE coteach_policy_server coteach_sim
-  GTest::gtest_main)
-gtest_discover_tests(test_policy_switch WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
-  PROPERTIES LABELS dds TIMEOUT 120 ENVIRONMENT_MODIFICATION "${dds_test_env}")
-
 # The policy server's per-robot answers and its validator thread: no DDS traffic.
 add_executable(test_policy_sessions test_policy_sessions.cpp)
 target_link_libraries(test_policy_sessions PRIVATE coteach_policy_server coteach_sim
@@ -73,6 +66,16 @@ coteach_uses_service_binaries(test_bench_pipeline)
 gtest_discover_tests(test_bench_pipeline WORKING_DIRECTORY ${dds_test_dir}
   DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 240 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
+# The simulator's joystick topic: the real coteach-sim as a child process (domains 208-209, in
+# the display tier's range of test_dds_util.hpp).
+add_executable(test_sim_joystick test_sim_joystick.cpp)
+target_link_libraries(test_sim_joystick PRIVATE coteach_sim_node coteach_io GTest::gtest_main)
+target_compile_definitions(test_sim_joystick PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  COTEACH_SIM_EXE="$<TARGET_FILE:coteach-sim>")
+add_dependencies(test_sim_joystick coteach-sim)
+gtest_discover_tests(test_sim_joystick WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 60 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 
 add_executable(test_service_configs test_service_configs.cpp)
 target_link_libraries(test_service_configs PRIVATE coteach_policy_server coteach_sim_node

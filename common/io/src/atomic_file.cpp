@@ -35,23 +35,30 @@ fs::path temp_path_for(const fs::path& path) {
           "." + std::to_string(n));
 }
 
-// Creates the temporary file, writes and fsyncs it. Removes it and throws on failure.
-void write_temp(const fs::path& target, const fs::path& temp, std::string_view content) {
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-  if (fd < 0) throw write_error(target, "cannot create temporary file", errno);
+// Writes all of content to fd, retrying on EINTR; 0, or the errno of the failed write.
+int write_all(int fd, std::string_view content) {
   const char* data = content.data();
   std::size_t left = content.size();
   while (left > 0) {
     const ssize_t n = ::write(fd, data, left);
     if (n < 0) {
       if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      ::unlink(temp.c_str());
-      throw write_error(target, "write failed", err);
+      return errno;
     }
     data += n;
     left -= static_cast<std::size_t>(n);
+  }
+  return 0;
+}
+
+// Creates the temporary file, writes and fsyncs it. Removes it and throws on failure.
+void write_temp(const fs::path& target, const fs::path& temp, std::string_view content) {
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) throw write_error(target, "cannot create temporary file", errno);
+  if (const int err = write_all(fd, content); err != 0) {
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw write_error(target, "write failed", err);
   }
   if (::fsync(fd) != 0) {
     const int err = errno;
@@ -93,18 +100,9 @@ bool write_stream_target(const fs::path& path, std::string_view content) {
   }
   const int flags = ::fcntl(fd, F_GETFL);
   if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
-  const char* data = content.data();
-  std::size_t left = content.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, data, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      throw write_error(path, "write failed", err);
-    }
-    data += n;
-    left -= static_cast<std::size_t>(n);
+  if (const int err = write_all(fd, content); err != 0) {
+    ::close(fd);
+    throw write_error(path, "write failed", err);
   }
   if (::close(fd) != 0) throw write_error(path, "close failed", errno);
   return true;

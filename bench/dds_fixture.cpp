@@ -200,10 +200,6 @@ bool warm_up(Tracker& tracker, const std::function<void(std::uint64_t)>& send,
   return false;
 }
 
-msg::RobotState make_state(const Demonstration& demo, std::size_t i) {
-  return wire::state_message(kRobotId, demo, i, 0.0, 0);
-}
-
 msg::PolicyModel policy_message(const Workload& w, std::uint64_t version) {
   return wire::policy_message(w.robot.name, version, w.policy_text, "bench_dds", 0.0);
 }
@@ -251,7 +247,7 @@ Workload make_workload(const fs::path& robot_file) {
   policy_server::fill_instruction(instructor.last(), w.robot, *w.robot.find_pattern("iso"),
                                   instructor.policy().object_names, m);
   w.instruction_bytes = serialized_size<msg::InstructionPubSubType>(m);
-  msg::RobotState s = make_state(w.demo, keep);
+  msg::RobotState s = wire::state_message(kRobotId, w.demo, keep, 0.0, 0);
   s.stamp(1.0);
   s.sequence_number(1);
   w.state_bytes = serialized_size<msg::RobotStatePubSubType>(s);
@@ -320,7 +316,7 @@ ServerPath::ServerPath(Env& env, dds::Participant& p, const std::string& exe,
       models_(p, dds::topics::kPolicyModel, dds::qos::latest_writer()),
       env_(env) {
   for (std::size_t i = 0; i < env.w.demo.size(); ++i) {
-    pool_.push_back(make_state(env.w.demo, i));
+    pool_.push_back(wire::state_message(kRobotId, env.w.demo, i, 0.0, 0));
   }
   // Durable: the server receives both when it matches.
   tasks_.write(task_message(env.w.demo));

@@ -263,7 +263,6 @@ struct Workload {
   Percentiles offer_ms;  ///< [ms] PolicySwitch::offer of the policy text, in this process
 };
 
-msg::RobotState make_state(const Demonstration& demo, std::size_t i);
 msg::PolicyModel policy_message(const Workload& w, std::uint64_t version);
 msg::TaskConfig task_message(const Demonstration& demo);
 /// Trains a policy on simulated truck loading (6 demos of 3 cycles, a typical small dataset),

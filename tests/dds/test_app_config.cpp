@@ -32,6 +32,28 @@ TEST(AppConfig, ReadsTypedValuesAndNetwork) {
   EXPECT_EQ(common.network.domain, 7);
   EXPECT_EQ(common.network.mode, dds::NetworkMode::kSite);
   EXPECT_EQ(common.network.interfaces, std::vector<std::string>{"10.1.2.3"});
+  EXPECT_EQ(common.network.discovery_servers, std::vector<std::string>{"10.1.2.1:11811"});
+}
+
+TEST(AppConfig, RedundantDiscoveryServersAndNotBothForms) {
+  ConfigMap c = ConfigMap::from_text(
+      "network:\n  mode: site\n  discovery_servers: [10.1.2.1:11811, 10.1.2.2:11812]\n",
+      "/etc/coteach/x.yaml");
+  CommonConfig common;
+  read_common(c, common, "svc");
+  EXPECT_EQ(common.network.discovery_servers,
+            (std::vector<std::string>{"10.1.2.1:11811", "10.1.2.2:11812"}));
+  ConfigMap both = ConfigMap::from_text(
+      "network:\n  mode: site\n  discovery_server: 10.1.2.1:11811\n"
+      "  discovery_servers: [10.1.2.2:11812]\n",
+      "/etc/coteach/y.yaml");
+  try {
+    read_common(both, common, "svc");
+    FAIL() << "both forms accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("y.yaml:3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("discovery_server"), std::string::npos) << e.what();
+  }
 }
 
 TEST(AppConfig, UnknownKeyNamesFileLineAndField) {

@@ -194,10 +194,13 @@ TEST_F(DdsPubSub, SiteSettingsNeedSiteMode) {
   EXPECT_THROW(validate_network_config(c), std::invalid_argument);
   c.mode = NetworkMode::kSite;
   EXPECT_NO_THROW(validate_network_config(c));
-  c.discovery_server = "10.0.0.1";
+  c.discovery_servers = {"10.0.0.1"};
   EXPECT_THROW(validate_network_config(c), std::invalid_argument);
-  c.discovery_server = "10.0.0.1:11811";
+  c.discovery_servers = {"10.0.0.1:11811", "10.0.0.2:11812"};
   EXPECT_NO_THROW(validate_network_config(c));
+  c.discovery_servers.assign(kMaxDiscoveryServers + 1, "10.0.0.1:11811");
+  EXPECT_THROW(validate_network_config(c), std::invalid_argument);
+  c.discovery_servers.clear();
   c.domain = 300;
   EXPECT_THROW(validate_network_config(c), std::invalid_argument);
 }

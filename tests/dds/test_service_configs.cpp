@@ -42,7 +42,8 @@ TEST(ServiceConfigs, ExamplesLoad) {
   EXPECT_EQ(tr.publish_gate.placements, 20);
   const auto site = policy_server::load_policy_server_config(with("site-example.yaml"));
   EXPECT_EQ(site.common.network.mode, dds::NetworkMode::kSite);
-  EXPECT_EQ(site.common.network.discovery_server, "10.20.0.2:11811");
+  EXPECT_EQ(site.common.network.discovery_servers,
+            (std::vector<std::string>{"10.20.0.2:11811", "10.20.0.3:11812"}));
 }
 
 }  // namespace

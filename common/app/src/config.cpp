@@ -206,7 +206,16 @@ void read_common(ConfigMap& config, CommonConfig& out, const std::string& defaul
   }
   net.optional("interfaces", out.network.interfaces);
   net.optional("initial_peers", out.network.initial_peers);
-  net.optional("discovery_server", out.network.discovery_server);
+  // discovery_server: one server (id 0); discovery_servers: redundant ones (the k-th has id k).
+  std::string single;
+  net.optional("discovery_server", single);
+  net.optional("discovery_servers", out.network.discovery_servers);
+  if (!single.empty()) {
+    if (!out.network.discovery_servers.empty()) {
+      net.fail("discovery_server", "give either discovery_server or discovery_servers, not both");
+    }
+    out.network.discovery_servers.push_back(single);
+  }
   net.optional("shm", out.network.shm);
   try {
     dds::validate_network_config(out.network);

@@ -30,9 +30,9 @@ void validate_network_config(const NetworkConfig& c) {
     throw std::invalid_argument("domain must be in 0..232, not " + std::to_string(c.domain));
   }
   if (c.mode == NetworkMode::kLoopback) {
-    if (!c.interfaces.empty() || !c.initial_peers.empty() || !c.discovery_server.empty()) {
+    if (!c.interfaces.empty() || !c.initial_peers.empty() || !c.discovery_servers.empty()) {
       throw std::invalid_argument(
-          "interfaces, initial_peers and discovery_server need mode 'site' (loopback mode never "
+          "interfaces, initial_peers and discovery_servers need mode 'site' (loopback mode never "
           "leaves 127.0.0.1)");
     }
     return;
@@ -45,24 +45,25 @@ void validate_network_config(const NetworkConfig& c) {
       throw std::invalid_argument("initial_peers: '" + a + "' is not an IPv4 address");
     }
   }
-  if (!c.discovery_server.empty()) {
-    const auto colon = c.discovery_server.rfind(':');
-    const std::string ip = c.discovery_server.substr(0, colon);
+  if (c.discovery_servers.size() > kMaxDiscoveryServers) {
+    throw std::invalid_argument("discovery_servers: " + std::to_string(c.discovery_servers.size()) +
+                                " servers, at most " + std::to_string(kMaxDiscoveryServers));
+  }
+  for (const auto& server : c.discovery_servers) {
+    const auto colon = server.rfind(':');
+    const std::string ip = colon == std::string::npos ? server : server.substr(0, colon);
     bool ok = colon != std::string::npos && is_ipv4(ip);
     if (ok) {
       try {
         std::size_t used = 0;
-        const std::string port = c.discovery_server.substr(colon + 1);
+        const std::string port = server.substr(colon + 1);
         const int p = std::stoi(port, &used);
         ok = used == port.size() && p > 0 && p < 65536;
       } catch (const std::exception&) {
         ok = false;
       }
     }
-    if (!ok) {
-      throw std::invalid_argument("discovery_server: '" + c.discovery_server +
-                                  "' is not IPv4:PORT");
-    }
+    if (!ok) throw std::invalid_argument("discovery_servers: '" + server + "' is not IPv4:PORT");
   }
 }
 

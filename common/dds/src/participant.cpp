@@ -43,16 +43,17 @@ fdds::DomainParticipantQos participant_qos(const NetworkConfig& config, const st
     for (const auto& peer : config.initial_peers) {
       builtin.initialPeersList.push_back(udp_locator(peer, 0));
     }
-    if (!config.discovery_server.empty()) {
-      const auto colon = config.discovery_server.rfind(':');
+    for (std::size_t k = 0; k < config.discovery_servers.size(); ++k) {
+      const std::string& address = config.discovery_servers[k];
+      const auto colon = address.rfind(':');
       rtps::RemoteServerAttributes server;
-      rtps::get_server_client_default_guidPrefix(0, server.guidPrefix);
-      const auto port =
-          static_cast<std::uint32_t>(std::stoi(config.discovery_server.substr(colon + 1)));
-      server.metatrafficUnicastLocatorList.push_back(
-          udp_locator(config.discovery_server.substr(0, colon), port));
-      builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+      rtps::get_server_client_default_guidPrefix(static_cast<int>(k), server.guidPrefix);
+      const auto port = static_cast<std::uint32_t>(std::stoi(address.substr(colon + 1)));
+      server.metatrafficUnicastLocatorList.push_back(udp_locator(address.substr(0, colon), port));
       builtin.discovery_config.m_DiscoveryServers.push_back(server);
+    }
+    if (!config.discovery_servers.empty()) {
+      builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
       builtin.discovery_config.discoveryServer_client_syncperiod =
           eprosima::fastrtps::Duration_t(0, 100000000);
     }

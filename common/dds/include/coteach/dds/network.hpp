@@ -1,6 +1,7 @@
 #pragma once
 // Network settings of a participant. The default is loopback only: opening a participant to a
 // site network is always an explicit configuration choice.
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,9 @@ enum class NetworkMode {
   kSite,      ///< the interfaces, peers and/or discovery server given below
 };
 
+/// Most discovery servers a participant registers with (Fast DDS 2.9 server ids 0..255).
+inline constexpr std::size_t kMaxDiscoveryServers = 16;
+
 struct NetworkConfig {
   int domain = 0;                          ///< DDS domain id, 0..232
   NetworkMode mode = NetworkMode::kLoopback;
@@ -18,8 +22,11 @@ struct NetworkConfig {
   std::vector<std::string> interfaces;
   /// Site mode: unicast discovery peers, IPv4 addresses (empty = the RTPS default multicast).
   std::vector<std::string> initial_peers;
-  /// Site mode: "IP:PORT" of a Fast DDS discovery server (empty = no server).
-  std::string discovery_server;
+  /// Site mode: "IP:PORT" of each Fast DDS discovery server, for redundancy (empty = none). The
+  /// k-th entry is the server started with id k (`fast-discovery-server -i k`): its GUID prefix
+  /// is the standard one of id k. A participant registers with all of them and stays
+  /// discoverable while any one runs.
+  std::vector<std::string> discovery_servers;
   /// Also use the shared-memory transport between processes of one host. Off by default: a
   /// process killed with kill -9 leaves its shared-memory port behind, and the others keep
   /// writing into it when a restarted process takes the same participant id, so the restarted
@@ -28,7 +35,7 @@ struct NetworkConfig {
 };
 
 /// Throws std::invalid_argument naming the field when the settings are inconsistent (a bad
-/// address, site settings in loopback mode, domain out of range).
+/// address, site settings in loopback mode, domain out of range, more than kMaxDiscoveryServers).
 void validate_network_config(const NetworkConfig& config);
 
 const char* to_string(NetworkMode mode);

@@ -444,6 +444,30 @@ TEST(InferenceRules, SpeedRampsDownByTheTimeToGo) {
   EXPECT_NEAR(out.target.progress, 0.818, 2e-3);
 }
 
+// The ramp slows only the joints that stop there: a joint that the experts' most likely next
+// move at the target keeps moving the same way (`next_ranked` front) keeps its speed. With
+// pi(T1)[12] given 11 x10 (so 11 10.1, 21 6.1, 23 4.1, 32 2.1 over 22.4: 11 first), 11 moves
+// joint 0 the same way as 12 (+): at the same q0 = 0.36 as above, where the ramp gives 0.283
+// rad/s, joint 0 keeps theta's 0.5 rad/s (stick 0.5 / 1.0). When the next move is the reverse
+// (32 first, by 32 x10), joint 0 is ramped as above.
+TEST(InferenceRules, AJointTheNextMoveContinuesKeepsItsSpeed) {
+  const RobotModel robot = test::planar_robot(2);
+  for (const bool continues : {true, false}) {
+    InstructionPolicy p = hand_policy(robot);
+    p.transition_counts[T1](k12, continues ? k11 : k32) = 10;
+    Session s(p, robot);
+    ASSERT_EQ(s.run("22", 1).instructed, code("12"));
+    s.q = Eigen::Vector2d(0.36, 0.0);
+    const Instruction& out = s.run("22", 1);
+    ASSERT_EQ(out.instructed, code("12"));
+    ASSERT_FALSE(out.next_ranked.empty());
+    EXPECT_EQ(out.next_ranked.front(), code(continues ? "11" : "32"));
+    EXPECT_NEAR(out.desired_velocity[0], continues ? 0.5 : 0.5 * 0.1700 / 0.3, 1e-3) << continues;
+    EXPECT_EQ(out.desired_velocity[1], 0.0);
+    EXPECT_NEAR(out.joystick[0], out.desired_velocity[0], 1e-12);
+  }
+}
+
 // A move must bring the machine at least 20 % closer to its target to be a candidate (section
 // 4.5). With T4 moved to q = (0.45, -0.2), 23 from q = 0 only gets from m2 195 to 177 (9.5 %
 // closer: joint 0's 0.45 rad stay): not feasible, so the feasible weights are 12, 21, 32 and the

@@ -505,6 +505,19 @@ void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
   }
   if (idx) {
     out_.desired_velocity = velocity_[*idx] * scale;
+    // Joints that the experts' next move there keeps moving the same way do not slow down:
+    // the experts' segments end where the set of moving joints changes, not where every joint
+    // stops.
+    if (scale < 1.0 && !out_.next_ranked.empty()) {
+      const auto next = policy_.primitive_index(out_.next_ranked.front());
+      if (next) {
+        for (Eigen::Index j = 0; j < out_.desired_velocity.size(); ++j) {
+          if (velocity_[*idx][j] * velocity_[*next][j] > 0.0) {
+            out_.desired_velocity[j] = velocity_[*idx][j];
+          }
+        }
+      }
+    }
   } else {
     out_.desired_velocity.setZero();
   }

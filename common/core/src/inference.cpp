@@ -536,8 +536,34 @@ const Instruction& Instructor::step(double time, const double* position, const d
   const Eigen::Map<const Eigen::VectorXd> qmap(position, static_cast<Eigen::Index>(robot_.dof()));
   const Eigen::VectorXd q = qmap;
   const Pose pose = robot_.forward_kinematics(q);
+  const bool current_changed = debounce(time);
+  out_.current = current_;
+  const Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(velocity, q.size());
+  note_response();
+  const int previous_subgoal = update_subgoal(pose);
+  if (current_changed || out_.subgoal != previous_subgoal) fill_forecast();
+  if (current_changed) judge_erroneous(had_instruction);
 
-  // Debounce: a primitive is accepted once it has lasted min_duration (k samples last k periods).
+  // The plan: do `instructed` until the target is reached (docs/algorithms.md, section 4).
+  if (!started_) {
+    plan_from(static_cast<std::size_t>(update_best_), 0, PlanEvent::kStart, q);
+    started_ = true;
+  } else if (out_.target.timed) {
+    advance_timed(time, q, pose);
+  } else {
+    advance_toward_target(time, q, v, pose);
+  }
+
+  if (current_ == out_.instructed) out_.erroneous = false;
+  out_.operator_matches = current_ == out_.instructed;
+  out_.changed = had_instruction && out_.instructed != before;
+  fill_outputs(q, pose);
+  return out_;
+}
+
+// Debounce: a primitive is accepted once it has lasted min_duration (k samples last k periods).
+// True when the accepted primitive changed on this sample.
+bool Instructor::debounce(double time) {
   bool current_changed = false;
   if (!have_current_) {
     candidate_ = current_ = out_.raw;
@@ -559,8 +585,10 @@ const Instruction& Instructor::step(double time, const double* position, const d
       adopted_checked_ = false;
     }
   }
-  out_.current = current_;
-  const Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(velocity, q.size());
+  return current_changed;
+}
+
+void Instructor::note_response() {
   if (awaiting_response_ && out_.raw == out_.instructed) {
     // Reaction time: from the instruction change to the first sample that shows it executed.
     // Later than kMaxReaction it is not a response to the screen (an operator who does not
@@ -568,8 +596,11 @@ const Instruction& Instructor::step(double time, const double* position, const d
     if (now_ - since_ <= kMaxReaction) reaction_ += 0.3 * (now_ - since_ - reaction_);
     awaiting_response_ = false;
   }
+}
 
-  // Subgoal likelihoods and regions.
+// Subgoal likelihoods and regions: the active subgoal, with hysteresis. Returns the subgoal of
+// the previous sample; update_best_ is the most likely subgoal, inside a region or not.
+int Instructor::update_subgoal(const Pose& pose) {
   int best = -1;
   double best_ll = -std::numeric_limits<double>::infinity();
   int best_in = -1;
@@ -601,96 +632,97 @@ const Instruction& Instructor::step(double time, const double* position, const d
   const int previous_subgoal = out_.subgoal;
   out_.subgoal = active_ >= 0 ? active_ : best;
   out_.in_region = active_ >= 0;
-  if (current_changed || out_.subgoal != previous_subgoal) fill_forecast();
+  update_best_ = best;
+  return previous_subgoal;
+}
 
-  // Erroneous action: judged when the operator's primitive changes, against the instruction the
-  // operator was looking at (the one in force before this sample), held while it lasts.
-  if (current_changed) {
-    out_.erroneous = false;
-    if (had_instruction && current_ != out_.instructed && current_ != still_) {
-      const auto c = policy_.primitive_index(current_);
-      if (!c) {
-        out_.erroneous = true;  // no expert ever executed it: probability zero
-      } else if (const auto p = policy_.primitive_index(previous_)) {
-        const auto k = static_cast<std::size_t>(out_.subgoal);
-        const auto& counts = policy_.transition_counts[k];
-        if (counts.row(static_cast<Eigen::Index>(*p)).sum() > 0.0) {
-          out_.erroneous = pi_[k](static_cast<Eigen::Index>(*p), static_cast<Eigen::Index>(*c)) <
-                           policy_.params.error_probability;
-        }
+// Erroneous action: judged when the operator's primitive changes, against the instruction the
+// operator was looking at (the one in force before this sample), held while it lasts.
+void Instructor::judge_erroneous(bool had_instruction) {
+  out_.erroneous = false;
+  if (had_instruction && current_ != out_.instructed && current_ != still_) {
+    const auto c = policy_.primitive_index(current_);
+    if (!c) {
+      out_.erroneous = true;  // no expert ever executed it: probability zero
+    } else if (const auto p = policy_.primitive_index(previous_)) {
+      const auto k = static_cast<std::size_t>(out_.subgoal);
+      const auto& counts = policy_.transition_counts[k];
+      if (counts.row(static_cast<Eigen::Index>(*p)).sum() > 0.0) {
+        out_.erroneous = pi_[k](static_cast<Eigen::Index>(*p), static_cast<Eigen::Index>(*c)) <
+                         policy_.params.error_probability;
       }
     }
   }
+}
 
-  // The plan: do `instructed` until the target is reached (docs/algorithms.md, section 4).
+// A timed move ends when its time is up, when it is blocked by a joint limit, or when the
+// machine leaves the subgoal it started from.
+void Instructor::advance_timed(double time, const Eigen::VectorXd& q, const Pose& pose) {
   const GuidanceParams& g = policy_.params.guidance;
-  if (!started_) {
-    plan_from(static_cast<std::size_t>(best), 0, PlanEvent::kStart, q);
-    started_ = true;
-  } else if (out_.target.timed) {
-    if (time >= until_ - 1e-9) {
-      plan_from(from_, out_.instructed, PlanEvent::kTimeUp, q);
-    } else if (out_.instructed != still_ &&
-               blocked(*policy_.primitive_index(out_.instructed), q)) {
-      plan_from(from_, out_.instructed, PlanEvent::kBlocked, q);
-    } else if (out_.instructed != still_ && mahalanobis2(from_, pose) > g.stay_mahalanobis2) {
-      plan_from(from_, out_.instructed, PlanEvent::kLeft, q);
-    }
-  } else {
-    const auto target = static_cast<std::size_t>(out_.target.subgoal);
-    const auto idx = *policy_.primitive_index(out_.instructed);
-    const double m2 = mahalanobis2(target, point_, pose);
-    const bool is_blocked = blocked(idx, q);
-    // Arrival is the closest approach to the target's mean (where the experts were, on
-    // average), inside the arrival region; anticipated by the operator's reaction time: due once
-    // the machine, moving on as it does now, gets there within it (the next instruction shows
-    // when it does). Stopping at the region's edge instead would leave every arrival short on
-    // the side it came from.
-    const double arrive = g.arrive_mahalanobis2;
-    // Only whether the closest approach comes within the lead matters here, so the look-ahead
-    // stops just past it (a few forward-kinematics calls per sample instead of the full 3 s).
-    const double horizon = lead() + 2.0 * sample_period_;
-    const Reach ahead = reach(target, point_, v, q, horizon);
-    const bool instruction_done =
-        is_blocked || reach(target, point_, velocity_[idx], q, horizon).best_time <= lead();
-    if (ahead.best_time <= lead() && ahead.best_m2 <= arrive) {
-      // Plan from where the operator will be when they act on the next instruction.
-      plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.best_time));
-    } else if (instruction_done && m2 <= arrive) {
-      plan_from(target, out_.instructed, PlanEvent::kArrived, q);
-    } else if (is_blocked) {
-      replan_toward_target(PlanEvent::kBlocked, q);
-    } else if (instruction_done) {
-      replan_toward_target(PlanEvent::kNoProgress, q);
-    } else if (!adopted_checked_ && current_ != out_.instructed && current_ != still_ &&
-               current_since_ >= since_ && time - current_since_ >= g.adopt_time - 1e-9) {
-      // The operator does something else, on purpose (it has lasted): if experts make that move
-      // here too and it leads somewhere from this state, the plan follows the operator.
-      adopted_checked_ = true;
-      const std::size_t here = active_ >= 0 ? static_cast<std::size_t>(active_) : from_;
-      const auto c = policy_.primitive_index(current_);
-      if (c && !excluded(current_) &&
-          next_probabilities(here, previous_)[static_cast<Eigen::Index>(*c)] >=
-              policy_.params.error_probability) {
-        std::vector<Candidate> cands;
-        candidates_at(here, previous_, q, -1, cands, true);
-        const auto own = std::find_if(cands.begin(), cands.end(), [&](const Candidate& x) {
-          return x.primitive == current_;
-        });
-        if (own != cands.end()) {
-          from_ = here;
-          plan_prev_ = previous_;
-          instruct(*own, cands, PlanEvent::kAdopted, q);
-        }
-      }
+  if (time >= until_ - 1e-9) {
+    plan_from(from_, out_.instructed, PlanEvent::kTimeUp, q);
+  } else if (out_.instructed != still_ &&
+             blocked(*policy_.primitive_index(out_.instructed), q)) {
+    plan_from(from_, out_.instructed, PlanEvent::kBlocked, q);
+  } else if (out_.instructed != still_ && mahalanobis2(from_, pose) > g.stay_mahalanobis2) {
+    plan_from(from_, out_.instructed, PlanEvent::kLeft, q);
+  }
+}
+
+void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
+                                       const Eigen::VectorXd& v, const Pose& pose) {
+  const GuidanceParams& g = policy_.params.guidance;
+  const auto target = static_cast<std::size_t>(out_.target.subgoal);
+  const auto idx = *policy_.primitive_index(out_.instructed);
+  const double m2 = mahalanobis2(target, point_, pose);
+  const bool is_blocked = blocked(idx, q);
+  // Arrival is the closest approach to the target's mean (where the experts were, on
+  // average), inside the arrival region; anticipated by the operator's reaction time: due once
+  // the machine, moving on as it does now, gets there within it (the next instruction shows
+  // when it does). Stopping at the region's edge instead would leave every arrival short on
+  // the side it came from.
+  const double arrive = g.arrive_mahalanobis2;
+  // Only whether the closest approach comes within the lead matters here, so the look-ahead
+  // stops just past it (a few forward-kinematics calls per sample instead of the full 3 s).
+  const double horizon = lead() + 2.0 * sample_period_;
+  const Reach ahead = reach(target, point_, v, q, horizon);
+  const bool instruction_done =
+      is_blocked || reach(target, point_, velocity_[idx], q, horizon).best_time <= lead();
+  if (ahead.best_time <= lead() && ahead.best_m2 <= arrive) {
+    // Plan from where the operator will be when they act on the next instruction.
+    plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.best_time));
+  } else if (instruction_done && m2 <= arrive) {
+    plan_from(target, out_.instructed, PlanEvent::kArrived, q);
+  } else if (is_blocked) {
+    replan_toward_target(PlanEvent::kBlocked, q);
+  } else if (instruction_done) {
+    replan_toward_target(PlanEvent::kNoProgress, q);
+  } else if (!adopted_checked_ && current_ != out_.instructed && current_ != still_ &&
+             current_since_ >= since_ && time - current_since_ >= g.adopt_time - 1e-9) {
+    adopt_operator_move(q);
+  }
+}
+
+// The operator does something else, on purpose (it has lasted): if experts make that move here
+// too and it leads somewhere from this state, the plan follows the operator.
+void Instructor::adopt_operator_move(const Eigen::VectorXd& q) {
+  adopted_checked_ = true;
+  const std::size_t here = active_ >= 0 ? static_cast<std::size_t>(active_) : from_;
+  const auto c = policy_.primitive_index(current_);
+  if (c && !excluded(current_) &&
+      next_probabilities(here, previous_)[static_cast<Eigen::Index>(*c)] >=
+          policy_.params.error_probability) {
+    std::vector<Candidate> cands;
+    candidates_at(here, previous_, q, -1, cands, true);
+    const auto own = std::find_if(cands.begin(), cands.end(), [&](const Candidate& x) {
+      return x.primitive == current_;
+    });
+    if (own != cands.end()) {
+      from_ = here;
+      plan_prev_ = previous_;
+      instruct(*own, cands, PlanEvent::kAdopted, q);
     }
   }
-
-  if (current_ == out_.instructed) out_.erroneous = false;
-  out_.operator_matches = current_ == out_.instructed;
-  out_.changed = had_instruction && out_.instructed != before;
-  fill_outputs(q, pose);
-  return out_;
 }
 
 }  // namespace coteach

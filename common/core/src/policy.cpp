@@ -98,17 +98,11 @@ SegmentedDemo segment_for_training(const SegmentationModel& model, const Demonst
   return out;
 }
 
-InstructionPolicy train_policy_from_segments(const RobotModel& robot,
-                                             const SegmentationModel& model,
-                                             std::span<const SegmentedDemo> demos,
-                                             PolicyParams params, TrainingReport* report) {
-  if (demos.empty()) throw std::invalid_argument("training needs at least one demonstration");
-  if (!(params.smoothing >= 0.0)) throw std::invalid_argument("smoothing must be >= 0");
-  const std::size_t dof = robot.dof();
-  if (model.dof() != dof) {
-    throw std::invalid_argument("segmentation model has " + std::to_string(model.dof()) +
-                                " joints, the robot " + std::to_string(dof));
-  }
+namespace {
+
+// Every demo names the same objects in the same order and has velocity statistics that match
+// its segments.
+void check_training_demos(std::span<const SegmentedDemo> demos, std::size_t dof) {
   const std::size_t n_objects = demos[0].objects.size();
   for (const auto& d : demos) {
     if (d.objects.size() != n_objects) {
@@ -135,28 +129,13 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
       }
     }
   }
+}
 
-  params.segmentation = model.params;
-  InstructionPolicy p;
-  p.robot_name = robot.name;
-  p.dof = dof;
-  p.params = params;
-  for (const auto& o : demos[0].objects) p.object_names.push_back(o.name);
-  p.segmentation = model;
-
-  std::vector<DpmirlInput> inputs;
-  for (const SegmentedDemo& d : demos) {
-    for (const auto& s : d.segments) inputs.push_back({s.start_pose, d.objects});
-    p.summary.samples += d.samples;
-    p.summary.segments += d.segments.size();
-    p.summary.duration += d.duration;
-  }
-  p.summary.demos = demos.size();
-  DpmirlResult dp = dpmirl(inputs, n_objects, params.dpmirl);
-  p.subgoals = dp.subgoals;
-
-  // Vocabulary sorted by digit string; theta pooled over the samples of each primitive, in
-  // dataset order (demo by demo, segment by segment).
+// The primitive vocabulary sorted by digit string, with theta pooled over the samples of each
+// primitive in dataset order (demo by demo, segment by segment). Returns code -> index.
+std::map<PrimitiveCode, std::size_t> fill_primitives(InstructionPolicy& p,
+                                                     std::span<const SegmentedDemo> demos) {
+  const std::size_t dof = p.dof;
   std::map<std::string, PrimitiveCode> vocab;
   for (const auto& d : demos) {
     for (const auto& s : d.segments) vocab.emplace(primitive_to_string(s.primitive, dof), s.primitive);
@@ -189,7 +168,15 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
     info.velocity_mean = v.mean;
     info.velocity_variance = (v.m2 / static_cast<double>(v.count)).cwiseMax(1e-12);
   }
+  return index;
+}
 
+// Pi, pi(X) and the edges (duration, where the experts arrived) from consecutive segments,
+// `assignment` being each segment's subgoal in dataset order.
+void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos,
+                      const std::vector<int>& assignment,
+                      std::map<PrimitiveCode, std::size_t>& index) {
+  const std::size_t dof = p.dof;
   const auto k = static_cast<Eigen::Index>(p.subgoals.size());
   const auto np = static_cast<Eigen::Index>(p.primitives.size());
   p.subgoal_counts = Eigen::MatrixXd::Zero(k, k);
@@ -204,10 +191,10 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
     const std::size_t base = at;
     at += segs.size();
     if (segs.empty()) continue;
-    p.subgoal_start_counts[dp.assignment[base]] += 1.0;
+    p.subgoal_start_counts[assignment[base]] += 1.0;
     for (std::size_t i = 0; i + 1 < segs.size(); ++i) {
-      const int z0 = dp.assignment[base + i];
-      const int z1 = dp.assignment[base + i + 1];
+      const int z0 = assignment[base + i];
+      const int z1 = assignment[base + i + 1];
       if (z0 != z1) p.subgoal_counts(z0, z1) += 1.0;
       const auto from = static_cast<std::size_t>(z0), to = static_cast<std::size_t>(z1);
       SubgoalEdge& e =
@@ -235,6 +222,46 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
     e.arrival_offset /= static_cast<double>(e.count);
     p.edges.push_back(e);
   }
+}
+
+}  // namespace
+
+InstructionPolicy train_policy_from_segments(const RobotModel& robot,
+                                             const SegmentationModel& model,
+                                             std::span<const SegmentedDemo> demos,
+                                             PolicyParams params, TrainingReport* report) {
+  if (demos.empty()) throw std::invalid_argument("training needs at least one demonstration");
+  if (!(params.smoothing >= 0.0)) throw std::invalid_argument("smoothing must be >= 0");
+  const std::size_t dof = robot.dof();
+  if (model.dof() != dof) {
+    throw std::invalid_argument("segmentation model has " + std::to_string(model.dof()) +
+                                " joints, the robot " + std::to_string(dof));
+  }
+
+  const std::size_t n_objects = demos[0].objects.size();
+  check_training_demos(demos, dof);
+
+  params.segmentation = model.params;
+  InstructionPolicy p;
+  p.robot_name = robot.name;
+  p.dof = dof;
+  p.params = params;
+  for (const auto& o : demos[0].objects) p.object_names.push_back(o.name);
+  p.segmentation = model;
+
+  std::vector<DpmirlInput> inputs;
+  for (const SegmentedDemo& d : demos) {
+    for (const auto& s : d.segments) inputs.push_back({s.start_pose, d.objects});
+    p.summary.samples += d.samples;
+    p.summary.segments += d.segments.size();
+    p.summary.duration += d.duration;
+  }
+  p.summary.demos = demos.size();
+  DpmirlResult dp = dpmirl(inputs, n_objects, params.dpmirl);
+  p.subgoals = dp.subgoals;
+
+  std::map<PrimitiveCode, std::size_t> index = fill_primitives(p, demos);
+  fill_transitions(p, demos, dp.assignment, index);
   if (report) {
     report->segments.clear();
     for (const auto& d : demos) report->segments.push_back(d.segments);

@@ -86,6 +86,81 @@ double demo_cycle_time(const sim::World& world, std::span<const Demonstration> d
   return cycles > 0 ? total / static_cast<double>(cycles) : kNaN;
 }
 
+namespace {
+
+// The sums the result's means are made of, over every placement in order [s, m].
+struct Totals {
+  double cycle_time = 0.0;
+  double dump_height = 0.0;
+};
+
+// The pure follower on one placement (plant and instructor already reset): its sticks are the
+// instructed deflections `delay` samples late, until config.cycles are done or a cycle times out.
+PlacementResult follow(std::size_t p, Instructor& instructor, sim::ExcavatorPlant& plant_ref,
+                       const RobotModel& robot, const RehearsalConfig& config, std::size_t delay,
+                       sim::Rng& sensor, Totals& totals,
+                       const std::function<void(const RehearsalSample&)>& trace) {
+  sim::ExcavatorPlant* plant = &plant_ref;
+  const std::size_t axes = plant->pattern().axes.size();
+  const std::size_t dof = robot.dof();
+  PlacementResult r;
+  std::deque<std::vector<double>> pending;  // instructed deflections not yet acted on
+  std::vector<double> sticks(axes, 0.0);
+  std::vector<double> velocity(dof, 0.0);
+  std::vector<std::pair<double, PrimitiveCode>> changes;
+  // The first instruction answers the start state.
+  const Instruction* ins = &instructor.step(0.0, plant->position().data(), velocity.data());
+  const PrimitiveCode initial = ins->instructed;
+  pending.push_back(ins->joystick);
+  double cycle_start = 0.0, still_since = 0.0;
+  while (r.cycles_done < config.cycles) {
+    if (pending.size() >= delay) {
+      sticks = pending.front();
+      pending.pop_front();
+    }
+    const sim::PlantEvent event = plant->step(sticks.data());
+    const double t = plant->time();
+    for (std::size_t j = 0; j < dof; ++j) {
+      velocity[j] = plant->velocity()[static_cast<Eigen::Index>(j)] +
+                    config.velocity_noise * sensor.normal();
+    }
+    ins = &instructor.step(t, plant->position().data(), velocity.data());
+    pending.push_back(ins->joystick);
+    if (ins->changed) changes.emplace_back(t, ins->instructed);
+    if (sim::true_primitive(robot, plant->velocity().data()) != stationary_primitive(dof)) {
+      still_since = t;
+    }
+    r.longest_still = std::max(r.longest_still, t - still_since);
+    if (trace) {
+      RehearsalSample sample;
+      sample.placement = p;
+      sample.time = t;
+      sample.position = &plant->position();
+      sample.sticks = &sticks;
+      sample.instruction = ins;
+      sample.event = event;
+      trace(sample);
+    }
+    if (event == sim::PlantEvent::kPickup) ++r.pickups;
+    if (event == sim::PlantEvent::kSpill) ++r.spills;
+    if (event == sim::PlantEvent::kDump) {
+      ++r.dumps;
+      ++r.cycles_done;
+      totals.cycle_time += t - cycle_start;
+      totals.dump_height += plant->judge().last_dump_height();
+      cycle_start = t;
+    } else if (t - cycle_start >= config.max_cycle_time - 1e-9) {
+      break;  // timed out: the session ends
+    }
+  }
+  r.duration = plant->time();
+  r.changes = changes.size();
+  r.reversals = count_reversals(initial, changes, config.reversal_window);
+  return r;
+}
+
+}  // namespace
+
 RehearsalResult rehearse(const InstructionPolicy& policy, const sim::World& world,
                          const RehearsalConfig& config,
                          double expert_cycle_time,
@@ -107,68 +182,15 @@ RehearsalResult rehearse(const InstructionPolicy& policy, const sim::World& worl
   // The instruction that answers sample k reaches the sticks at step k + delay.
   const auto delay = static_cast<std::size_t>(
       std::max(1.0, std::round(config.reaction / dt)));
-  const std::size_t axes = plant->pattern().axes.size();
-  const std::size_t dof = robot.dof();
-  double cycle_time_total = 0.0, dump_height_total = 0.0;
+  Totals totals;
   std::size_t changes_total = 0, reversals_total = 0;
   for (std::size_t p = 0; p < config.placements; ++p) {
     const sim::TruckTask task = world.draw_task(sim::derive_seed(config.seed, p, kTask));
     sim::Rng sensor(sim::derive_seed(config.seed, p, kSensor));
     plant->reset(task);
     instructor.reset(in_policy_order(policy, task.objects()));
-    PlacementResult r;
-    std::deque<std::vector<double>> pending;  // instructed deflections not yet acted on
-    std::vector<double> sticks(axes, 0.0);
-    std::vector<double> velocity(dof, 0.0);
-    std::vector<std::pair<double, PrimitiveCode>> changes;
-    // The first instruction answers the start state.
-    const Instruction* ins = &instructor.step(0.0, plant->position().data(), velocity.data());
-    const PrimitiveCode initial = ins->instructed;
-    pending.push_back(ins->joystick);
-    double cycle_start = 0.0, still_since = 0.0;
-    while (r.cycles_done < config.cycles) {
-      if (pending.size() >= delay) {
-        sticks = pending.front();
-        pending.pop_front();
-      }
-      const sim::PlantEvent event = plant->step(sticks.data());
-      const double t = plant->time();
-      for (std::size_t j = 0; j < dof; ++j) {
-        velocity[j] = plant->velocity()[static_cast<Eigen::Index>(j)] +
-                      config.velocity_noise * sensor.normal();
-      }
-      ins = &instructor.step(t, plant->position().data(), velocity.data());
-      pending.push_back(ins->joystick);
-      if (ins->changed) changes.emplace_back(t, ins->instructed);
-      if (sim::true_primitive(robot, plant->velocity().data()) != stationary_primitive(dof)) {
-        still_since = t;
-      }
-      r.longest_still = std::max(r.longest_still, t - still_since);
-      if (trace) {
-        RehearsalSample sample;
-        sample.placement = p;
-        sample.time = t;
-        sample.position = &plant->position();
-        sample.sticks = &sticks;
-        sample.instruction = ins;
-        sample.event = event;
-        trace(sample);
-      }
-      if (event == sim::PlantEvent::kPickup) ++r.pickups;
-      if (event == sim::PlantEvent::kSpill) ++r.spills;
-      if (event == sim::PlantEvent::kDump) {
-        ++r.dumps;
-        ++r.cycles_done;
-        cycle_time_total += t - cycle_start;
-        dump_height_total += plant->judge().last_dump_height();
-        cycle_start = t;
-      } else if (t - cycle_start >= config.max_cycle_time - 1e-9) {
-        break;  // timed out: the session ends
-      }
-    }
-    r.duration = plant->time();
-    r.changes = changes.size();
-    r.reversals = count_reversals(initial, changes, config.reversal_window);
+    const PlacementResult r =
+        follow(p, instructor, *plant, robot, config, delay, sensor, totals, trace);
     result.cycles_done += r.cycles_done;
     result.pickups += r.pickups;
     result.dumps += r.dumps;
@@ -184,13 +206,13 @@ RehearsalResult rehearse(const InstructionPolicy& policy, const sim::World& worl
   result.completion =
       static_cast<double>(result.cycles_done) / static_cast<double>(result.cycles_asked);
   result.mean_cycle_time =
-      result.cycles_done > 0 ? cycle_time_total / static_cast<double>(result.cycles_done) : kNaN;
+      result.cycles_done > 0 ? totals.cycle_time / static_cast<double>(result.cycles_done) : kNaN;
   result.cycle_ratio = result.mean_cycle_time / expert_cycle_time;
   result.spills_per_load =
       result.pickups > 0 ? static_cast<double>(result.spills) / static_cast<double>(result.pickups)
                          : 0.0;
   result.dump_height =
-      result.dumps > 0 ? dump_height_total / static_cast<double>(result.dumps) : kNaN;
+      result.dumps > 0 ? totals.dump_height / static_cast<double>(result.dumps) : kNaN;
   const double minutes = result.simulated_time / 60.0;
   result.changes_per_minute = minutes > 0 ? static_cast<double>(changes_total) / minutes : 0.0;
   result.reversals_per_minute = minutes > 0 ? static_cast<double>(reversals_total) / minutes : 0.0;

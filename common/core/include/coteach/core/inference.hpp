@@ -157,6 +157,15 @@ class Instructor {
   void fill_next();
   void fill_forecast();
   void fill_outputs(const Eigen::VectorXd& q, const Pose& pose);
+  // The parts of step(), in the order it takes them.
+  bool debounce(double time);
+  void note_response();
+  int update_subgoal(const Pose& pose);
+  void judge_erroneous(bool had_instruction);
+  void advance_timed(double time, const Eigen::VectorXd& q, const Pose& pose);
+  void advance_toward_target(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                             const Pose& pose);
+  void adopt_operator_move(const Eigen::VectorXd& q);
 
   const InstructionPolicy& policy_;
   const RobotModel& robot_;
@@ -181,6 +190,7 @@ class Instructor {
   bool have_current_ = false;
   // subgoal tracking
   int active_ = -1;                   // subgoal whose region holds the pose (with hysteresis)
+  int update_best_ = -1;              // most likely subgoal of the last sample, region or not
   bool started_ = false;
   // plan
   std::size_t from_ = 0;              // subgoal the plan last reached

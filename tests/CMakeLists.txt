@@ -26,6 +26,18 @@ foreach(script IN LISTS cli_tests)
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:coteach> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${name} PROPERTIES LABELS cli TIMEOUT 300)
 endforeach()
+# Site tests (tests/site): hosts as network namespaces inside a private world namespace, every
+# service in site mode; root only (skipped otherwise, exit 77). docs/deployment.md, "Site tests".
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+file(GLOB site_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/site/test_*.py)
+foreach(script IN LISTS site_tests)
+  get_filename_component(name ${script} NAME_WE)
+  string(REGEX REPLACE "^test_site_" "" name ${name})
+  add_test(NAME site.${name} COMMAND ${Python3_EXECUTABLE} ${script} ${PROJECT_BINARY_DIR}
+           ${PROJECT_SOURCE_DIR})
+  set_tests_properties(site.${name} PROPERTIES LABELS site TIMEOUT 300 SKIP_RETURN_CODE 77
+    ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
+endforeach()
 # Hostile-input corpus (tests/hostile/run_hostile.py): every kind of bad input, generated at run
 # time, against the real binaries under a wall-clock and a memory bound.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -151,6 +151,9 @@ PolicyParams resolve_params(const ParamOverrides& o) {
   if (o.lambda) p.dpmirl.lambda = *o.lambda;
   if (o.pitch_weight) p.dpmirl.pitch_weight = *o.pitch_weight;
   if (o.smoothing) p.smoothing = *o.smoothing;
+  if (o.class_fit) {
+    p.segmentation.class_fit = *o.class_fit == "em" ? ClassFit::kEm : ClassFit::kKMeans;
+  }
   try {
     io::validate_policy_params(p, "command line");
   } catch (const io::InputError& e) {
@@ -219,6 +222,15 @@ int train(const fs::path& manifest, const fs::path& out, const ParamOverrides& o
   spdlog::info("training on {} demonstrations", ds.demos.size());
   InstructionPolicy policy = train_policy(ds.robot, ds.demos, params);
   policy.robot_hash = io::robot_hash(ds.robot);
+  for (std::size_t j = 0; j < policy.segmentation.dof(); ++j) {
+    const JointClassModel& jm = policy.segmentation.joints[j];
+    if (!jm.em_converged) {
+      spdlog::warn("segmentation: EM on joint '{}' stopped unconverged after {} iterations (at "
+                   "segmentation.max_iterations, or before a component held under one sample); "
+                   "its last iterate is used",
+                   ds.robot.joints[j].name, jm.em_iterations);
+    }
+  }
   io::refuse_overwriting_input(out, "--out");
   io::save_policy(out, policy);
   std::map<std::string, std::size_t> per_object;

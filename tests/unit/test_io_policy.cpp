@@ -14,6 +14,7 @@
 #include <string>
 
 #include "coteach/io/error.hpp"
+#include "coteach/io/params_yaml.hpp"
 #include "coteach/io/policy_yaml.hpp"
 #include "coteach/io/robot_yaml.hpp"
 
@@ -94,6 +95,7 @@ void expect_same(const InstructionPolicy& a, const InstructionPolicy& b) {
   EXPECT_EQ(a.params.segmentation.min_duration, b.params.segmentation.min_duration);
   EXPECT_EQ(a.params.segmentation.min_motion_fraction, b.params.segmentation.min_motion_fraction);
   EXPECT_EQ(a.params.segmentation.max_iterations, b.params.segmentation.max_iterations);
+  EXPECT_EQ(a.params.segmentation.class_fit, b.params.segmentation.class_fit);
   EXPECT_EQ(a.params.dpmirl.lambda, b.params.dpmirl.lambda);
   EXPECT_EQ(a.params.dpmirl.pitch_weight, b.params.dpmirl.pitch_weight);
   EXPECT_EQ(a.params.dpmirl.covariance_floor, b.params.dpmirl.covariance_floor);
@@ -356,6 +358,47 @@ TEST(PolicyYaml, FilesWithoutTheLaterOptionalKeysStillLoad) {
   const InstructionPolicy p = coteach::io::parse_policy(rehash(text), "old.yaml", nullptr);
   EXPECT_EQ(p.params.guidance.stay_mahalanobis2, 13.28);
   for (const coteach::SubgoalEdge& e : p.edges) EXPECT_TRUE(e.arrival_offset.isZero()) << e.from;
+}
+
+// `class_fit` was added within coteach-policy/2: a file without it was fitted by k-means and
+// loads so (whatever the training default is now); `em` round-trips; other values are refused.
+TEST(PolicyYaml, ClassFitIsOptionalAndKMeansWhenAbsent) {
+  InstructionPolicy em = make_policy();
+  em.params.segmentation.class_fit = coteach::ClassFit::kEm;
+  em.segmentation.params.class_fit = coteach::ClassFit::kEm;
+  const std::string text = coteach::io::policy_to_yaml(em);
+  ASSERT_NE(text.find("    max_iterations: 200\n    class_fit: em\n"), std::string::npos);
+  const InstructionPolicy back = coteach::io::parse_policy(text, "em.yaml", nullptr);
+  EXPECT_EQ(back.params.segmentation.class_fit, coteach::ClassFit::kEm);
+  EXPECT_EQ(back.segmentation.params.class_fit, coteach::ClassFit::kEm);
+  EXPECT_EQ(coteach::io::policy_to_yaml(back), text);
+  const std::string old = rehash(replace_once(text, "    class_fit: em\n", ""));
+  const InstructionPolicy o = coteach::io::parse_policy(old, "old.yaml", nullptr);
+  EXPECT_EQ(o.params.segmentation.class_fit, coteach::ClassFit::kKMeans);
+  EXPECT_EQ(o.segmentation.params.class_fit, coteach::ClassFit::kKMeans);
+  const std::string bad = rehash(replace_once(text, "class_fit: em", "class_fit: gmm"));
+  expect_error(bad, line_of(text, "    class_fit: em"), "params.segmentation.class_fit",
+               "must be 'kmeans' or 'em'");
+}
+
+// In a training config the key is optional like every other: absent, the default applies.
+TEST(PolicyYaml, TrainingConfigReadsClassFit) {
+  using coteach::io::parse_policy_params;
+  EXPECT_EQ(parse_policy_params("segmentation:\n  class_fit: em\n", "c.yaml").segmentation.class_fit,
+            coteach::ClassFit::kEm);
+  EXPECT_EQ(
+      parse_policy_params("segmentation:\n  class_fit: kmeans\n", "c.yaml").segmentation.class_fit,
+      coteach::ClassFit::kKMeans);
+  EXPECT_EQ(parse_policy_params("segmentation:\n  eta: 0.4\n", "c.yaml").segmentation.class_fit,
+            coteach::PolicyParams{}.segmentation.class_fit);
+  EXPECT_THROW(parse_policy_params("segmentation:\n  class_fit: 3\n", "c.yaml"),
+               coteach::io::InputError);
+  // The complete file a calibration writes names it.
+  coteach::PolicyParams p;
+  p.segmentation.class_fit = coteach::ClassFit::kEm;
+  const std::string text = coteach::io::policy_params_to_yaml(p);
+  EXPECT_NE(text.find("  class_fit: em\n"), std::string::npos);
+  EXPECT_EQ(parse_policy_params(text, "c.yaml").segmentation.class_fit, coteach::ClassFit::kEm);
 }
 
 TEST(PolicyYaml, ValidationNamesLineAndField) {

@@ -20,6 +20,7 @@ SegmentationModel hand_model() {
   m.params.min_duration = 0.12;
   m.params.min_motion_fraction = 0.07;
   m.params.max_iterations = 150;
+  m.params.class_fit = ClassFit::kEm;
   JointClassModel a;
   a.classes = {Gaussian1d{0.5, 0.0025, 0.3}, Gaussian1d{0.001, 1e-4, 0.45},
                Gaussian1d{-0.45, 0.003, 0.25}};
@@ -60,6 +61,8 @@ TEST(WireModel, RoundTripKeepsEveryNumber) {
   EXPECT_EQ(back.params.min_duration, 0.12);
   EXPECT_EQ(back.params.min_motion_fraction, 0.07);
   EXPECT_EQ(back.params.max_iterations, 150);
+  EXPECT_EQ(m.class_fit(), "em");
+  EXPECT_EQ(back.params.class_fit, ClassFit::kEm);
   ASSERT_EQ(back.dof(), 2u);
   for (std::size_t j = 0; j < 2; ++j) {
     for (std::size_t k = 0; k < 3; ++k) {
@@ -83,6 +86,7 @@ TEST(WireModel, AnyChangedNumberFailsTheHashCheck) {
       {"min_duration", [](auto& m) { m.min_duration(0.16); }},
       {"min_motion_fraction", [](auto& m) { m.min_motion_fraction(0.05); }},
       {"max_iterations", [](auto& m) { m.max_iterations(200); }},
+      {"class_fit", [](auto& m) { m.class_fit("kmeans"); }},
       {"mean by one ulp",
        [](auto& m) {
          double& x = m.joints()[0].mean()[0];
@@ -114,6 +118,9 @@ TEST(WireModel, RejectsAModelThatDoesNotFitTheRobot) {
   nan.joints()[0].mean()[1] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(rejection(nan, robot),
             "segmentation model joint 'j0' has a non-finite mean or a variance <= 0");
+  msg::SegmentationModel fit = good;
+  fit.class_fit("");
+  EXPECT_EQ(rejection(fit, robot), "segmentation model class_fit '' is neither 'kmeans' nor 'em'");
   msg::SegmentationModel zero = good;
   zero.joints()[1].variance()[0] = 0.0;
   EXPECT_EQ(rejection(zero, robot),

@@ -216,11 +216,11 @@ Accumulator lloyd_full(std::span<const double> values, std::array<double, 3>& me
   return acc;
 }
 
-Gaussian1d merge(const Gaussian1d& a, std::size_t na, const Gaussian1d& b, std::size_t nb) {
-  const double n = static_cast<double>(na + nb);
+Gaussian1d merge(const Gaussian1d& a, double na, const Gaussian1d& b, double nb) {
+  const double n = na + nb;
   if (n == 0) return a;
-  const double wa = static_cast<double>(na) / n;
-  const double wb = static_cast<double>(nb) / n;
+  const double wa = na / n;
+  const double wb = nb / n;
   Gaussian1d g;
   g.mean = wa * a.mean + wb * b.mean;
   g.variance = wa * (a.variance + a.mean * a.mean) + wb * (b.variance + b.mean * b.mean) -
@@ -290,11 +290,124 @@ KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations) {
   return r;
 }
 
+const char* class_fit_name(ClassFit fit) { return fit == ClassFit::kEm ? "em" : "kmeans"; }
+
+Mixture1dResult em_mixture3_1d(std::span<const double> values, const KMeans1dResult& start,
+                               double variance_floor, int max_iterations) {
+  if (max_iterations < 1) throw std::invalid_argument("EM max_iterations must be >= 1");
+  if (!(variance_floor > 0.0)) throw std::invalid_argument("EM variance floor must be > 0");
+  const std::size_t n = values.size();
+  const double nd = static_cast<double>(n);
+  Mixture1dResult r;
+  std::array<bool, 3> active{};
+  int n_active = 0;
+  for (int k = 0; k < 3; ++k) {
+    r.components[k] = start.clusters[k];
+    r.components[k].variance = std::max(r.components[k].variance, variance_floor);
+    r.counts[k] = static_cast<double>(start.counts[k]);
+    active[k] = start.counts[k] > 0;
+    n_active += active[k];
+  }
+  // One component (or none) with data: its Gaussian already is the maximum-likelihood fit.
+  if (n_active < 2) {
+    r.converged = true;
+    return r;
+  }
+  // Stop when the mean log-likelihood per sample gains less than this [nats].
+  constexpr double kTolerance = 1e-10;
+  double previous_ll = -std::numeric_limits<double>::infinity();
+  while (true) {
+    // E-step with the sufficient statistics of the M-step, accumulated about the current means
+    // (the variances stay accurate when a component is much narrower than its distance to 0).
+    std::array<double, 3> offset{}, inv_2var{}, mean{};
+    for (int k = 0; k < 3; ++k) {
+      const Gaussian1d& g = r.components[k];
+      mean[k] = g.mean;
+      offset[k] = active[k] ? std::log(g.weight) - 0.5 * std::log(2.0 * std::numbers::pi *
+                                                                 g.variance)
+                            : 0.0;
+      inv_2var[k] = 1.0 / (2.0 * g.variance);
+    }
+    std::array<double, 3> s0{}, s1{}, s2{};
+    double ll = 0.0;
+    for (const double v : values) {
+      std::array<double, 3> l{};
+      double m = -std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 3; ++k) {
+        if (!active[k]) continue;
+        const double d = v - mean[k];
+        l[k] = offset[k] - d * d * inv_2var[k];
+        m = std::max(m, l[k]);
+      }
+      double total = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        l[k] = active[k] ? std::exp(l[k] - m) : 0.0;
+        total += l[k];
+      }
+      ll += m + std::log(total);
+      for (int k = 0; k < 3; ++k) {
+        const double resp = l[k] / total;
+        const double d = v - mean[k];
+        s0[k] += resp;
+        s1[k] += resp * d;
+        s2[k] += resp * d * d;
+      }
+    }
+    // `ll` is the likelihood of the current iterate: converged when it no longer rises.
+    if (ll - previous_ll < kTolerance * nd) {
+      r.converged = true;
+      break;
+    }
+    if (r.iterations == max_iterations) break;  // documented stop: the last iterate
+    previous_ll = ll;
+    bool emptied = false;
+    for (int k = 0; k < 3; ++k) emptied = emptied || (active[k] && s0[k] < 1.0);
+    if (emptied) break;  // documented stop: never an (almost) empty component
+    for (int k = 0; k < 3; ++k) {
+      if (!active[k]) continue;
+      const double shift = s1[k] / s0[k];
+      Gaussian1d& g = r.components[k];
+      g.mean = mean[k] + shift;
+      g.variance = std::max(s2[k] / s0[k] - shift * shift, variance_floor);
+      g.weight = s0[k] / nd;
+      r.counts[k] = s0[k];
+    }
+    ++r.iterations;
+  }
+  // Ascending means, as k-means gives them (EM may let two components pass each other).
+  std::array<int, 3> order = {0, 1, 2};
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return r.components[a].mean < r.components[b].mean; });
+  const Mixture1dResult unordered = r;
+  for (int k = 0; k < 3; ++k) {
+    r.components[k] = unordered.components[order[k]];
+    r.counts[k] = unordered.counts[order[k]];
+  }
+  return r;
+}
+
 namespace {
 
-// One joint's three classes from its k-means clusters (docs/algorithms.md §1): `total` samples
-// were pooled, `vmax` [rad/s] is the joint's maximum velocity.
-JointClassModel joint_class_model(const KMeans1dResult& km, double vmax,
+// The three clusters a joint's classes are made of: k-means clusters or EM components.
+struct Clusters {
+  std::array<Gaussian1d, 3> g;
+  std::array<double, 3> n{};  // samples (effective samples for EM)
+};
+
+Clusters clusters_of(const KMeans1dResult& km) {
+  Clusters c;
+  for (int k = 0; k < 3; ++k) {
+    c.g[k] = km.clusters[k];
+    c.n[k] = static_cast<double>(km.counts[k]);
+  }
+  return c;
+}
+
+Clusters clusters_of(const Mixture1dResult& em) { return {em.components, em.counts}; }
+
+// One joint's three classes from its clusters (docs/algorithms.md §1): `total` samples were
+// pooled, `vmax` [rad/s] is the joint's maximum velocity.
+JointClassModel joint_class_model(const Clusters& km, double vmax,
                                   const SegmentationParams& params, std::size_t total) {
   const double floor_speed = params.min_motion_fraction * vmax;
   // Variance floor keeps densities finite for a joint recorded without noise.
@@ -305,28 +418,27 @@ JointClassModel joint_class_model(const KMeans1dResult& km, double vmax,
   // slower than the floor is not a motion and joins the stationary class.
   int s = 0;
   for (int k = 1; k < 3; ++k) {
-    if (std::abs(km.clusters[k].mean) < std::abs(km.clusters[s].mean)) s = k;
+    if (std::abs(km.g[k].mean) < std::abs(km.g[s].mean)) s = k;
   }
-  Gaussian1d stat = km.clusters[s];
-  std::size_t n_stat = km.counts[s];
+  Gaussian1d stat = km.g[s];
+  double n_stat = km.n[s];
   Gaussian1d pos{0, 0, 0}, neg{0, 0, 0};
-  std::size_t n_pos = 0, n_neg = 0;
+  double n_pos = 0, n_neg = 0;
   for (int k = 0; k < 3; ++k) {
-    if (k == s || km.counts[k] == 0) continue;
-    const Gaussian1d& c = km.clusters[k];
+    if (k == s || km.n[k] == 0.0) continue;
+    const Gaussian1d& c = km.g[k];
     if (std::abs(c.mean) < floor_speed) {
-      stat = merge(stat, n_stat, c, km.counts[k]);
-      n_stat += km.counts[k];
+      stat = merge(stat, n_stat, c, km.n[k]);
+      n_stat += km.n[k];
     } else if (c.mean > 0) {
-      pos = n_pos ? merge(pos, n_pos, c, km.counts[k]) : c;
-      n_pos += km.counts[k];
+      pos = n_pos > 0 ? merge(pos, n_pos, c, km.n[k]) : c;
+      n_pos += km.n[k];
     } else {
-      neg = n_neg ? merge(neg, n_neg, c, km.counts[k]) : c;
-      n_neg += km.counts[k];
+      neg = n_neg > 0 ? merge(neg, n_neg, c, km.n[k]) : c;
+      n_neg += km.n[k];
     }
   }
   JointClassModel jm;
-  jm.iterations = km.iterations;
   stat.variance = std::max(stat.variance, var_floor);
   if (n_stat == 0) stat = Gaussian1d{0.0, std::max(var_floor, std::pow(floor_speed / 3, 2)), 0};
   const double stat_sd = std::sqrt(stat.variance);
@@ -337,11 +449,11 @@ JointClassModel joint_class_model(const KMeans1dResult& km, double vmax,
     const double m = std::max(2.0 * floor_speed, 4.0 * stat_sd);
     return Gaussian1d{sign * m, std::pow(0.5 * m, 2), weight_floor};
   };
-  jm.classes[0] = n_pos ? pos : synthetic(+1.0);
-  jm.synthetic[0] = n_pos == 0;
+  jm.classes[0] = n_pos > 0 ? pos : synthetic(+1.0);
+  jm.synthetic[0] = !(n_pos > 0);
   jm.classes[1] = stat;
-  jm.classes[2] = n_neg ? neg : synthetic(-1.0);
-  jm.synthetic[2] = n_neg == 0;
+  jm.classes[2] = n_neg > 0 ? neg : synthetic(-1.0);
+  jm.synthetic[2] = !(n_neg > 0);
   for (auto& c : jm.classes) {
     c.variance = std::max(c.variance, var_floor);
     c.weight = std::max(c.weight, weight_floor);
@@ -380,14 +492,28 @@ SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demo
       at += static_cast<std::size_t>(col.size());
     }
     const KMeans1dResult km = kmeans3_1d(pool, params.max_iterations);
-    model.joints.push_back(
-        joint_class_model(km, robot.joints[j].max_velocity, params, total));
+    const double vmax = robot.joints[j].max_velocity;
+    if (params.class_fit == ClassFit::kEm) {
+      // The same variance floor as the class Gaussians get (joint_class_model).
+      const Mixture1dResult em =
+          em_mixture3_1d(pool, km, std::pow(1e-4 * vmax, 2), params.max_iterations);
+      JointClassModel jm = joint_class_model(clusters_of(em), vmax, params, total);
+      jm.iterations = km.iterations;
+      jm.em_iterations = em.iterations;
+      jm.em_converged = em.converged;
+      model.joints.push_back(jm);
+    } else {
+      JointClassModel jm = joint_class_model(clusters_of(km), vmax, params, total);
+      jm.iterations = km.iterations;
+      model.joints.push_back(jm);
+    }
   }
   return model;
 }
 
 MotionClassifier::MotionClassifier(const SegmentationModel& model)
-    : log_odds_(std::log((1.0 - model.params.eta) / model.params.eta)) {
+    : log_odds_(std::log((1.0 - model.params.eta) / model.params.eta)),
+      direction_by_sign_(model.params.class_fit == ClassFit::kEm) {
   for (const JointClassModel& jm : model.joints) {
     Joint j;
     for (int k = 0; k < 3; ++k) {
@@ -425,6 +551,9 @@ Motion MotionClassifier::classify(std::size_t joint, double v) const {
     stationary = lhs > m + std::log1p(std::exp(std::min(l1, l3) - m));
   }
   if (stationary) return Motion::kStationary;
+  // A mixture's motion components are broad and need not be symmetric (a narrow fast one on one
+  // side, a wide one on the other): there the direction is the velocity's sign.
+  if (direction_by_sign_ && v != 0.0) return v > 0.0 ? Motion::kPositive : Motion::kNegative;
   return l1 > l3 ? Motion::kPositive : Motion::kNegative;
 }
 

@@ -82,6 +82,7 @@ void write_params(std::string& out, const PolicyParams& q, int indent) {
   out += i1 + "min_duration: " + format_double(q.segmentation.min_duration) + "\n";
   out += i1 + "min_motion_fraction: " + format_double(q.segmentation.min_motion_fraction) + "\n";
   out += i1 + "max_iterations: " + std::to_string(q.segmentation.max_iterations) + "\n";
+  out += i1 + "class_fit: " + std::string(class_fit_name(q.segmentation.class_fit)) + "\n";
   out += i0 + "dpmirl:\n";
   out += i1 + "lambda: " + format_double(q.dpmirl.lambda) + "\n";
   out += i1 + "pitch_weight: " + format_double(q.dpmirl.pitch_weight) + "\n";
@@ -115,11 +116,30 @@ PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
   keys(map, {"segmentation", "dpmirl", "smoothing", "error_probability", "gate_mahalanobis2",
              "guidance"});
   if (const auto seg = pr.node(map, "segmentation")) {
-    keys(*seg, {"eta", "min_duration", "min_motion_fraction", "max_iterations"});
+    if (require_all) {
+      // class_fit was added within schema coteach-policy/2: optional in a policy file, and a
+      // policy written before it was fitted by k-means.
+      r.check_keys(*seg, {"eta", "min_duration", "min_motion_fraction", "max_iterations"},
+                   {"class_fit"});
+      p.segmentation.class_fit = ClassFit::kKMeans;
+    } else {
+      r.check_keys(*seg, {},
+                   {"eta", "min_duration", "min_motion_fraction", "max_iterations", "class_fit"});
+    }
     pr.number(*seg, "eta", kEta, p.segmentation.eta);
     pr.number(*seg, "min_duration", kMinDuration, p.segmentation.min_duration);
     pr.number(*seg, "min_motion_fraction", kFraction, p.segmentation.min_motion_fraction);
     pr.integer(*seg, "max_iterations", p.segmentation.max_iterations);
+    if (const auto fit = r.find(*seg, "class_fit")) {
+      const std::string name = r.string(*fit);
+      if (name == "kmeans") {
+        p.segmentation.class_fit = ClassFit::kKMeans;
+      } else if (name == "em") {
+        p.segmentation.class_fit = ClassFit::kEm;
+      } else {
+        r.fail(*fit, "must be 'kmeans' or 'em', found '" + name + "'");
+      }
+    }
   }
   if (const auto dp = pr.node(map, "dpmirl")) {
     keys(*dp, {"lambda", "pitch_weight", "covariance_floor", "max_iterations"});

@@ -50,6 +50,8 @@ std::string segmentation_model_hash(const SegmentationModel& model) {
   append(s, model.params.min_duration);
   append(s, model.params.min_motion_fraction);
   s += std::to_string(model.params.max_iterations) + ' ';
+  // The fit decides the classifier's direction rule, so it is part of what the hash covers.
+  s += std::string(class_fit_name(model.params.class_fit)) + ' ';
   for (const JointClassModel& j : model.joints) {
     for (std::size_t k = 0; k < 3; ++k) {
       append(s, j.classes[k].mean);
@@ -75,6 +77,7 @@ msg::SegmentationModel model_message(const SegmentationModel& model, const Robot
   m.min_duration(model.params.min_duration);
   m.min_motion_fraction(model.params.min_motion_fraction);
   m.max_iterations(model.params.max_iterations);
+  m.class_fit(class_fit_name(model.params.class_fit));
   std::vector<msg::JointClasses> joints(model.dof());
   for (std::size_t j = 0; j < model.dof(); ++j) {
     joints[j].joint(j < robot.dof() ? robot.joints[j].name : std::to_string(j));
@@ -101,6 +104,14 @@ SegmentationModel model_from_message(const msg::SegmentationModel& m, const Robo
   model.params.min_duration = m.min_duration();
   model.params.min_motion_fraction = m.min_motion_fraction();
   model.params.max_iterations = m.max_iterations();
+  if (m.class_fit() == "em") {
+    model.params.class_fit = ClassFit::kEm;
+  } else if (m.class_fit() == "kmeans") {
+    model.params.class_fit = ClassFit::kKMeans;
+  } else {
+    throw std::invalid_argument("segmentation model class_fit '" + m.class_fit() +
+                                "' is neither 'kmeans' nor 'em'");
+  }
   for (std::size_t j = 0; j < robot.dof(); ++j) {
     const msg::JointClasses& w = m.joints()[j];
     if (w.joint() != robot.joints[j].name) {

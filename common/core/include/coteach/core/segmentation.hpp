@@ -1,7 +1,8 @@
 #pragma once
 // Action-primitive segmentation (paper section III.A-B): per joint, k-means (k = 3) on the pooled
-// joint velocities, one Gaussian per cluster, per-sample classification with threshold eta, and
-// maximal runs of equal primitives with short runs merged away.
+// joint velocities (optionally refined to the maximum-likelihood mixture by EM), one Gaussian per
+// class, per-sample classification with threshold eta, and maximal runs of equal primitives with
+// short runs merged away.
 #include <Eigen/Core>
 #include <array>
 #include <span>
@@ -22,6 +23,15 @@ inline constexpr double kDurationTolerance = 1e-6;
 /// samples lasts k periods), at least 1.
 int min_duration_samples(double min_duration, double sample_period);
 
+/// How the three class Gaussians of a joint are fitted (docs/algorithms.md §1).
+enum class ClassFit {
+  kKMeans,  ///< one Gaussian per k-means cluster (hard partition)
+  kEm,      ///< the k-means fit refined by EM to the maximum-likelihood 3-component mixture
+};
+
+/// "kmeans" / "em" (the YAML spelling).
+const char* class_fit_name(ClassFit fit);
+
 struct SegmentationParams {
   /// Stationary when the posterior p(r_j = 2 | v) exceeds eta (0 < eta < 1).
   double eta = 0.5;
@@ -30,7 +40,9 @@ struct SegmentationParams {
   /// A motion cluster whose mean speed is below this fraction of the joint's max velocity is not
   /// a motion: the joint is treated as never moving that way (see docs/algorithms.md).
   double min_motion_fraction = 0.05;
-  int max_iterations = 200;  ///< Lloyd iterations cap per joint
+  /// Lloyd passes cap per joint; with ClassFit::kEm also the EM iterations cap per joint.
+  int max_iterations = 200;
+  ClassFit class_fit = ClassFit::kKMeans;
 };
 
 struct Gaussian1d {
@@ -46,6 +58,10 @@ struct JointClassModel {
   /// Gaussian stands in for it so live motion that way is still recognised.
   std::array<bool, 3> synthetic = {false, false, false};
   int iterations = 0;  ///< Lloyd iterations k-means took
+  /// EM iterations (ClassFit::kEm; 0 for k-means) and how EM stopped. Not serialised: the
+  /// class Gaussians are the model, these only report the fit.
+  int em_iterations = 0;
+  bool em_converged = true;
 };
 
 struct SegmentationModel {
@@ -73,6 +89,9 @@ class MotionClassifier {
   };
   std::vector<Joint> joints_;
   double log_odds_ = 0.0;  // log((1 - eta) / eta)
+  // ClassFit::kEm: a moving joint's direction is the sign of its velocity; k-means: the more
+  // probable motion class.
+  bool direction_by_sign_ = false;
 };
 
 /// 1-D k-means with k = 3, deterministic initialisation at the 1/6, 1/2 and 5/6 quantiles.
@@ -86,6 +105,27 @@ struct KMeans1dResult {
 /// max_iterations passes (the subsample warm start has its own budget per level), and
 /// std::invalid_argument when max_iterations < 1: it never returns an unfinished partition.
 KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations);
+
+/// Three 1-D Gaussian components (ascending means) with their effective sample counts.
+struct Mixture1dResult {
+  std::array<Gaussian1d, 3> components;  ///< weight = mixing proportion
+  std::array<double, 3> counts{};        ///< effective samples: n * weight
+  int iterations = 0;                    ///< EM iterations run
+  /// True when the log-likelihood gain of the last iteration fell below the tolerance. False:
+  /// stopped at max_iterations, or because a component would have held less than one sample;
+  /// either way the returned iterate is the last one with every component holding at least one
+  /// sample (EM never lowers the likelihood, so it is at least as likely as the start).
+  bool converged = false;
+};
+
+/// Maximum-likelihood 3-component Gaussian mixture by EM, started from `start` (a k-means fit
+/// on the same values). Deterministic (fixed summation order); variances floored at
+/// `variance_floor` (> 0) in every M-step. Stops when the mean log-likelihood per sample gains
+/// less than 1e-10 nats, or after max_iterations (>= 1, else std::invalid_argument), or before a
+/// component would hold less than one sample (see Mixture1dResult::converged). Components with
+/// no k-means sample at the start are kept as they are (count 0) and take no part in EM.
+Mixture1dResult em_mixture3_1d(std::span<const double> values, const KMeans1dResult& start,
+                               double variance_floor, int max_iterations);
 
 /// Fits the per-joint class model on the velocities of all demonstrations, pooled per joint.
 SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demonstration> demos,

@@ -90,6 +90,13 @@ void SegmenterNode::segment_and_publish(const std::string& name, Dataset& d) {
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<Demonstration> demos = d.collector.take_demos();
     const SegmentationModel model = fit_segmentation(robot, demos, params_.segmentation);
+    for (std::size_t j = 0; j < model.dof(); ++j) {
+      if (!model.joints[j].em_converged) {
+        spdlog::warn("dataset '{}': EM on joint '{}' stopped unconverged after {} iterations; "
+                     "its last iterate is used (docs/algorithms.md §1)",
+                     name, robot.joints[j].name, model.joints[j].em_iterations);
+      }
+    }
     ++revision_;
     const msg::SegmentationModel wire =
         wire::model_message(model, robot, name, a.revision(), revision_);

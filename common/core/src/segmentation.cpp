@@ -292,6 +292,68 @@ KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations) {
 
 const char* class_fit_name(ClassFit fit) { return fit == ClassFit::kEm ? "em" : "kmeans"; }
 
+namespace {
+
+// One E-step: the responsibilities' sums (s0), and their first and second moments about the
+// current means (s1, s2; the variances stay accurate when a component is much narrower than its
+// distance to 0), with the log-likelihood `ll` of the current iterate.
+struct EStep {
+  std::array<double, 3> mean{}, s0{}, s1{}, s2{};
+  double ll = 0.0;
+};
+
+EStep e_step(std::span<const double> values, const std::array<Gaussian1d, 3>& components,
+             const std::array<bool, 3>& active) {
+  EStep e;
+  std::array<double, 3> offset{}, inv_2var{};
+  for (int k = 0; k < 3; ++k) {
+    const Gaussian1d& g = components[k];
+    e.mean[k] = g.mean;
+    offset[k] = active[k] ? std::log(g.weight) - 0.5 * std::log(2.0 * std::numbers::pi *
+                                                               g.variance)
+                          : 0.0;
+    inv_2var[k] = 1.0 / (2.0 * g.variance);
+  }
+  for (const double v : values) {
+    std::array<double, 3> l{};
+    double m = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 3; ++k) {
+      if (!active[k]) continue;
+      const double d = v - e.mean[k];
+      l[k] = offset[k] - d * d * inv_2var[k];
+      m = std::max(m, l[k]);
+    }
+    double total = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      l[k] = active[k] ? std::exp(l[k] - m) : 0.0;
+      total += l[k];
+    }
+    e.ll += m + std::log(total);
+    for (int k = 0; k < 3; ++k) {
+      const double resp = l[k] / total;
+      const double d = v - e.mean[k];
+      e.s0[k] += resp;
+      e.s1[k] += resp * d;
+      e.s2[k] += resp * d * d;
+    }
+  }
+  return e;
+}
+
+// Ascending means, as k-means gives them (EM may let two components pass each other).
+void sort_by_mean(Mixture1dResult& r) {
+  std::array<int, 3> order = {0, 1, 2};
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return r.components[a].mean < r.components[b].mean; });
+  const Mixture1dResult unordered = r;
+  for (int k = 0; k < 3; ++k) {
+    r.components[k] = unordered.components[order[k]];
+    r.counts[k] = unordered.counts[order[k]];
+  }
+}
+
+}  // namespace
+
 Mixture1dResult em_mixture3_1d(std::span<const double> values, const KMeans1dResult& start,
                                double variance_floor, int max_iterations) {
   if (max_iterations < 1) throw std::invalid_argument("EM max_iterations must be >= 1");
@@ -317,42 +379,12 @@ Mixture1dResult em_mixture3_1d(std::span<const double> values, const KMeans1dRes
   constexpr double kTolerance = 1e-10;
   double previous_ll = -std::numeric_limits<double>::infinity();
   while (true) {
-    // E-step with the sufficient statistics of the M-step, accumulated about the current means
-    // (the variances stay accurate when a component is much narrower than its distance to 0).
-    std::array<double, 3> offset{}, inv_2var{}, mean{};
-    for (int k = 0; k < 3; ++k) {
-      const Gaussian1d& g = r.components[k];
-      mean[k] = g.mean;
-      offset[k] = active[k] ? std::log(g.weight) - 0.5 * std::log(2.0 * std::numbers::pi *
-                                                                 g.variance)
-                            : 0.0;
-      inv_2var[k] = 1.0 / (2.0 * g.variance);
-    }
-    std::array<double, 3> s0{}, s1{}, s2{};
-    double ll = 0.0;
-    for (const double v : values) {
-      std::array<double, 3> l{};
-      double m = -std::numeric_limits<double>::infinity();
-      for (int k = 0; k < 3; ++k) {
-        if (!active[k]) continue;
-        const double d = v - mean[k];
-        l[k] = offset[k] - d * d * inv_2var[k];
-        m = std::max(m, l[k]);
-      }
-      double total = 0.0;
-      for (int k = 0; k < 3; ++k) {
-        l[k] = active[k] ? std::exp(l[k] - m) : 0.0;
-        total += l[k];
-      }
-      ll += m + std::log(total);
-      for (int k = 0; k < 3; ++k) {
-        const double resp = l[k] / total;
-        const double d = v - mean[k];
-        s0[k] += resp;
-        s1[k] += resp * d;
-        s2[k] += resp * d * d;
-      }
-    }
+    const EStep e = e_step(values, r.components, active);
+    const auto& mean = e.mean;
+    const auto& s0 = e.s0;
+    const auto& s1 = e.s1;
+    const auto& s2 = e.s2;
+    const double ll = e.ll;
     // `ll` is the likelihood of the current iterate: converged when it no longer rises.
     if (ll - previous_ll < kTolerance * nd) {
       r.converged = true;
@@ -374,15 +406,7 @@ Mixture1dResult em_mixture3_1d(std::span<const double> values, const KMeans1dRes
     }
     ++r.iterations;
   }
-  // Ascending means, as k-means gives them (EM may let two components pass each other).
-  std::array<int, 3> order = {0, 1, 2};
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return r.components[a].mean < r.components[b].mean; });
-  const Mixture1dResult unordered = r;
-  for (int k = 0; k < 3; ++k) {
-    r.components[k] = unordered.components[order[k]];
-    r.counts[k] = unordered.counts[order[k]];
-  }
+  sort_by_mean(r);
   return r;
 }
 

@@ -90,11 +90,6 @@ class Site:
     def leaks(self):
         return {h: self.leak_tx(h) - self.leak_before[h] for h in self.hosts}
 
-    def link(self, host, up):
-        """Cuts (up=False) or restores the host's link to the bridge."""
-        i = list(self.hosts).index(host) + 1
-        sh("ip", "link", "set", f"p{i}", "up" if up else "down")
-
     def start(self, host, name, argv):
         log = open(os.path.join(self.workdir, name + ".log"), "w")
         p = subprocess.Popen(["ip", "netns", "exec", host, *argv], stdout=log,

@@ -540,13 +540,13 @@ const Instruction& Instructor::step(double time, const double* position, const d
   out_.current = current_;
   const Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(velocity, q.size());
   note_response();
-  const int previous_subgoal = update_subgoal(pose);
+  const auto [previous_subgoal, most_likely] = update_subgoal(pose);
   if (current_changed || out_.subgoal != previous_subgoal) fill_forecast();
   if (current_changed) judge_erroneous(had_instruction);
 
   // The plan: do `instructed` until the target is reached (docs/algorithms.md, section 4).
   if (!started_) {
-    plan_from(static_cast<std::size_t>(update_best_), 0, PlanEvent::kStart, q);
+    plan_from(static_cast<std::size_t>(most_likely), 0, PlanEvent::kStart, q);
     started_ = true;
   } else if (out_.target.timed) {
     advance_timed(time, q, pose);
@@ -599,8 +599,8 @@ void Instructor::note_response() {
 }
 
 // Subgoal likelihoods and regions: the active subgoal, with hysteresis. Returns the subgoal of
-// the previous sample; update_best_ is the most likely subgoal, inside a region or not.
-int Instructor::update_subgoal(const Pose& pose) {
+// the previous sample and the most likely subgoal of this one, inside a region or not.
+std::pair<int, int> Instructor::update_subgoal(const Pose& pose) {
   int best = -1;
   double best_ll = -std::numeric_limits<double>::infinity();
   int best_in = -1;
@@ -632,8 +632,7 @@ int Instructor::update_subgoal(const Pose& pose) {
   const int previous_subgoal = out_.subgoal;
   out_.subgoal = active_ >= 0 ? active_ : best;
   out_.in_region = active_ >= 0;
-  update_best_ = best;
-  return previous_subgoal;
+  return {previous_subgoal, best};
 }
 
 // Erroneous action: judged when the operator's primitive changes, against the instruction the

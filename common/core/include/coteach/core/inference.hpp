@@ -9,6 +9,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "coteach/core/policy.hpp"
@@ -160,7 +161,7 @@ class Instructor {
   // The parts of step(), in the order it takes them.
   bool debounce(double time);
   void note_response();
-  int update_subgoal(const Pose& pose);
+  std::pair<int, int> update_subgoal(const Pose& pose);  // previous subgoal, most likely
   void judge_erroneous(bool had_instruction);
   void advance_timed(double time, const Eigen::VectorXd& q, const Pose& pose);
   void advance_toward_target(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
@@ -190,7 +191,6 @@ class Instructor {
   bool have_current_ = false;
   // subgoal tracking
   int active_ = -1;                   // subgoal whose region holds the pose (with hysteresis)
-  int update_best_ = -1;              // most likely subgoal of the last sample, region or not
   bool started_ = false;
   // plan
   std::size_t from_ = 0;              // subgoal the plan last reached

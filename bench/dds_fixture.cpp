@@ -305,15 +305,15 @@ ServerPath::ServerPath(Env& env, dds::Participant& p, const std::string& exe,
                        const fs::path& robot_file)
     : name_("policy-server"),
       tracker_(1'000'000, 1024),
-      instructions_(p, dds::topics::kInstruction, dds::qos::event_reader(64),
+      instructions_(p, dds::topics::kInstruction,
                     [this](const msg::Instruction& m, std::int64_t t) {
                       if (m.status() == msg::INSTRUCTION_OK) {
                         tracker_.on_answer(m.source_sequence(), m.policy_version(), t);
                       }
                     }),
-      states_(p, dds::topics::kLiveState, dds::qos::live_state_writer(kStateDeadline)),
-      tasks_(p, dds::topics::kTaskConfig, dds::qos::latest_writer()),
-      models_(p, dds::topics::kPolicyModel, dds::qos::latest_writer()),
+      states_(p, dds::topics::kLiveState, dds::qos::Tuning{kStateDeadline}),
+      tasks_(p, dds::topics::kTaskConfig),
+      models_(p, dds::topics::kPolicyModel),
       env_(env) {
   for (std::size_t i = 0; i < env.w.demo.size(); ++i) {
     pool_.push_back(wire::state_message(kRobotId, env.w.demo, i, 0.0, 0));

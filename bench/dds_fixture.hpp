@@ -101,6 +101,11 @@ class ListenerReader : public fdds::DataReaderListener {
   using Message = typename PubSubType::type;
   using Callback = std::function<void(const Message&, std::int64_t arrival_ns)>;
 
+  /// A reader on a topic of the table, with the table's QoS (as the services' readers).
+  ListenerReader(dds::Participant& p, dds::Topic<PubSubType> topic, Callback callback)
+      : ListenerReader(p, topic.name(), dds::qos::reader_qos(topic.spec(), {}),
+                       std::move(callback)) {}
+  /// A reader on a raw path of the bench's own (not a topic of the table).
   ListenerReader(dds::Participant& p, const std::string& topic, const fdds::DataReaderQos& qos,
                  Callback callback)
       : participant_(p), callback_(std::move(callback)) {

@@ -31,7 +31,7 @@ fs::path prepare_deployment(const Env& env, const fs::path& robot_file) {
 class StatusWatch {
  public:
   explicit StatusWatch(dds::Participant& participant)
-      : status_(participant, dds::topics::kStatus, dds::qos::latest_reader(),
+      : status_(participant, dds::topics::kStatus,
                 [this](const msg::ServiceStatus& s, std::int64_t) {
                   std::lock_guard lock(mutex_);
                   states_[s.name()] = s.state();

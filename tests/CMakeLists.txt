@@ -9,6 +9,9 @@ foreach(src IN LISTS unit_tests)
   add_executable(${name} ${src})
   if(name MATCHES "^test_core_")
     target_link_libraries(${name} PRIVATE coteach_core GTest::gtest_main)  # pure algorithms only
+  elseif(name MATCHES "^test_topic_")
+    # The topic table and its typed constants; no participant is created.
+    target_link_libraries(${name} PRIVATE coteach_dds GTest::gtest_main)
   elseif(name MATCHES "^test_wire_")
     target_link_libraries(${name} PRIVATE coteach_wire coteach_sim GTest::gtest_main)
   else()

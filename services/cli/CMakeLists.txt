@@ -3,4 +3,4 @@ add_executable(coteach main.cpp commands.cpp study_command.cpp rehearse_command.
 target_link_libraries(coteach PRIVATE coteach_sim coteach_io coteach_core CLI11::CLI11
   nlohmann_json::nlohmann_json spdlog::spdlog)
 target_compile_definitions(coteach PRIVATE COTEACH_DEFAULT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-target_link_libraries(coteach PRIVATE coteach_study)
+target_link_libraries(coteach PRIVATE coteach_study coteach_topic_table)

@@ -10,6 +10,7 @@
 #include "validators.hpp"
 #include "rehearse_command.hpp"
 #include "study_command.hpp"
+#include "coteach/dds/topic_table.hpp"
 #include "coteach/io/error.hpp"
 #include "coteach/version.hpp"
 
@@ -164,6 +165,8 @@ int main(int argc, char** argv) {
   // `coteach study` (simulated teaching study) registers its own options.
   cli::StudyCommand study(app);
   cli::RehearseCommand rehearse(app);
+  CLI::App* c_topics = app.add_subcommand(
+      "topics", "print the topic table (names, types, QoS, who publishes and subscribes) as Markdown");
 
   // Every command-line error is bad input (exit 2); --help and --version exit 0.
   try {
@@ -189,6 +192,10 @@ int main(int argc, char** argv) {
     if (*c_cal) return cli::calibrate(cal);
     if (study.selected()) return study.run();
     if (rehearse.selected()) return rehearse.run();
+    if (*c_topics) {
+      std::cout << coteach::dds::topic_table_markdown();
+      return 0;
+    }
   } catch (const coteach::io::InputError& e) {
     std::cerr << "coteach: error: " << e.what() << "\n";
     return 2;

@@ -33,17 +33,18 @@ DisplayNode::DisplayNode(DisplayConfig config) : config_(std::move(config)) {
       throw std::runtime_error("cannot open record_file " + config_.record_file.string());
     }
   }
-  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
+  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name,
+                                                  dds::Role::kDisplay);
   auto& p = *participant_;
   instruction_in_ = std::make_unique<dds::Reader<msg::InstructionPubSubType>>(
-      p, dds::topics::kInstruction, dds::qos::event_reader(64), 1024);
+      p, dds::topics::kInstruction, 1024);
   joystick_in_ = std::make_unique<dds::Reader<msg::JoystickInputPubSubType>>(
-      p, dds::topics::kJoystick, dds::qos::event_reader(16), 64);
+      p, dds::topics::kJoystick, 64);
   status_in_ = std::make_unique<dds::Reader<msg::ServiceStatusPubSubType>>(
-      p, dds::topics::kStatus, dds::qos::latest_reader(), 256);
+      p, dds::topics::kStatus, 256);
   if (config_.accept_browser_joystick) {
     joystick_out_ = std::make_unique<dds::Writer<msg::JoystickInputPubSubType>>(
-        p, dds::topics::kJoystick, dds::qos::event_writer(16));
+        p, dds::topics::kJoystick);
   }
   app::ServiceLoopOptions loop;
   loop.status_period = std::chrono::milliseconds(config_.status_period_ms);
@@ -129,14 +130,14 @@ void DisplayNode::take_samples() {
     browser_robot_ = selected_;
   };
   while (auto s = status_in_->try_take()) {
-    auto& t = topics_[dds::topics::kStatus];
+    auto& t = topics_[dds::topics::kStatus.name()];
     ++t.samples;
     t.last = dds::Clock::now();
     for (const auto& line : model_.update(*s)) spdlog::info("{}", line);
   }
   while (auto j = joystick_in_->try_take()) {
     const auto now = dds::Clock::now();
-    auto& t = topics_[dds::topics::kJoystick];
+    auto& t = topics_[dds::topics::kJoystick.name()];
     ++t.samples;
     t.last = now;
     select(j->robot_id());
@@ -146,7 +147,7 @@ void DisplayNode::take_samples() {
   }
   while (auto m = instruction_in_->try_take()) {
     const auto now = dds::Clock::now();
-    auto& t = topics_[dds::topics::kInstruction];
+    auto& t = topics_[dds::topics::kInstruction.name()];
     ++t.samples;
     t.last = now;
     select(m->robot_id());
@@ -196,9 +197,9 @@ void DisplayNode::publish_frame(dds::Clock::time_point now) {
   h["stale_after"] = view_options_.stale_after;
   nlohmann::ordered_json topics = nlohmann::ordered_json::object();
   const std::pair<const char*, int> named[] = {
-      {dds::topics::kInstruction, instruction_in_->matched()},
-      {dds::topics::kJoystick, joystick_in_->matched()},
-      {dds::topics::kStatus, status_in_->matched()}};
+      {dds::topics::kInstruction.name(), instruction_in_->matched()},
+      {dds::topics::kJoystick.name(), joystick_in_->matched()},
+      {dds::topics::kStatus.name(), status_in_->matched()}};
   for (const auto& [topic, writers] : named) {
     const TopicStats& t = topics_[topic];
     topics[topic] = {{"age", t.last ? nlohmann::ordered_json(seconds(now - *t.last))

@@ -24,23 +24,23 @@ IngestNode::IngestNode(IngestConfig config)
     : config_(std::move(config)),
       keeper_({config_.dataset_dir, config_.dataset, config_.robot, config_.journal}),
       assembler_(std::make_unique<wire::DemoAssembler>(keeper_.robot())) {
-  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
+  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name,
+                                                  dds::Role::kIngest);
   auto& p = *participant_;
   app::ServiceLoopOptions loop;
   loop.status_period = std::chrono::milliseconds(config_.status_period_ms);
   loop_ = std::make_unique<app::ServiceLoop>(p, config_.common.name, loop);
   if (config_.record) {
     recording_in_ = std::make_unique<dds::Reader<msg::DemoEventPubSubType>>(
-        p, dds::topics::kDemoState, dds::qos::lossless_reader(), 200000);
+        p, dds::topics::kDemoState, 200000);
     recording_in_->set_notify(loop_->notifier());
   }
   request_in_ = std::make_unique<dds::Reader<msg::DatasetRequestPubSubType>>(
-      p, dds::topics::kDatasetRequest, dds::qos::event_reader(64), 256);
+      p, dds::topics::kDatasetRequest, 256);
   request_in_->set_notify(loop_->notifier());
   dataset_out_ = std::make_unique<dds::Writer<msg::DatasetAnnouncementPubSubType>>(
-      p, dds::topics::kDataset, dds::qos::latest_writer());
-  demo_out_ = std::make_unique<dds::Writer<msg::DemoEventPubSubType>>(
-      p, dds::topics::kDatasetDemo, dds::qos::lossless_writer(200ms));
+      p, dds::topics::kDataset);
+  demo_out_ = std::make_unique<dds::Writer<msg::DemoEventPubSubType>>(p, dds::topics::kDatasetDemo);
   spdlog::info("dataset '{}' in {}: revision {}, {} demos; journal {}", config_.dataset,
                config_.dataset_dir.string(), keeper_.revision(), keeper_.listed().size(),
                config_.journal.string());

@@ -54,22 +54,23 @@ PolicyServerNode::PolicyServerNode(PolicyServerConfig config)
                                 config_.pattern + "'");
   }
   const auto deadline = std::chrono::milliseconds(config_.state_deadline_ms);
-  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
+  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name,
+                                                  dds::Role::kPolicyServer);
   auto& p = *participant_;
   app::ServiceLoopOptions loop;
   loop.status_period = std::chrono::milliseconds(config_.status_period_ms);
   loop_ = std::make_unique<app::ServiceLoop>(p, config_.common.name, loop);
   validator_ = std::make_unique<PolicyValidator>(policies_, loop_->notifier());
   state_in_ = std::make_unique<dds::Reader<msg::RobotStatePubSubType>>(
-      p, dds::topics::kLiveState, dds::qos::live_state_reader(deadline), 256);
+      p, dds::topics::kLiveState, 256, dds::qos::Tuning{deadline});
   task_in_ = std::make_unique<dds::Reader<msg::TaskConfigPubSubType>>(
-      p, dds::topics::kTaskConfig, dds::qos::latest_reader(), 64);
+      p, dds::topics::kTaskConfig, 64);
   policy_in_ = std::make_unique<dds::Reader<msg::PolicyModelPubSubType>>(
-      p, dds::topics::kPolicyModel, dds::qos::latest_reader(), 8);
+      p, dds::topics::kPolicyModel, 8);
   command_in_ = std::make_unique<dds::Reader<msg::PolicyCommandPubSubType>>(
-      p, dds::topics::kPolicyCommand, dds::qos::event_reader(16), 16);
+      p, dds::topics::kPolicyCommand, 16);
   instruction_out_ = std::make_unique<dds::Writer<msg::InstructionPubSubType>>(
-      p, dds::topics::kInstruction, dds::qos::event_writer(32));
+      p, dds::topics::kInstruction);
   state_in_->set_notify([this] { on_live_state(); });
   task_in_->set_notify(loop_->notifier());
   policy_in_->set_notify(loop_->notifier());

@@ -20,18 +20,19 @@ using namespace std::chrono_literals;
 
 SegmenterNode::SegmenterNode(SegmenterConfig config) : config_(std::move(config)) {
   if (!config_.params.empty()) params_ = io::load_policy_params(config_.params);
-  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
+  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name,
+                                                  dds::Role::kSegmenter);
   auto& p = *participant_;
   dataset_in_ = std::make_unique<dds::Reader<msg::DatasetAnnouncementPubSubType>>(
-      p, dds::topics::kDataset, dds::qos::latest_reader(dds::topics::kMaxDatasets), 1024);
+      p, dds::topics::kDataset, 1024);
   demo_in_ = std::make_unique<dds::Reader<msg::DemoEventPubSubType>>(
-      p, dds::topics::kDatasetDemo, dds::qos::lossless_reader(), 400000);
+      p, dds::topics::kDatasetDemo, 400000);
   request_out_ = std::make_unique<dds::Writer<msg::DatasetRequestPubSubType>>(
-      p, dds::topics::kDatasetRequest, dds::qos::event_writer(16));
+      p, dds::topics::kDatasetRequest);
   segmentation_out_ = std::make_unique<dds::Writer<msg::SegmentationModelPubSubType>>(
-      p, dds::topics::kSegmentationModel, dds::qos::latest_writer(dds::topics::kMaxDatasets));
+      p, dds::topics::kSegmentationModel);
   segments_out_ = std::make_unique<dds::Writer<msg::DemoSegmentsPubSubType>>(
-      p, dds::topics::kSegments, dds::qos::latest_writer(dds::topics::kMaxDemoInstances));
+      p, dds::topics::kSegments);
   app::ServiceLoopOptions loop;
   loop.status_period = std::chrono::milliseconds(config_.status_period_ms);
   loop_ = std::make_unique<app::ServiceLoop>(p, config_.common.name, loop);

@@ -46,33 +46,33 @@ SimNode::SimNode(SimNodeConfig config) : config_(std::move(config)) {
 }
 
 void SimNode::open_endpoints() {
-  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
+  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name,
+                                                  dds::Role::kSim);
   auto& p = *participant_;
   state_out_ = std::make_unique<dds::Writer<msg::RobotStatePubSubType>>(
       p, dds::topics::kLiveState,
-      dds::qos::live_state_writer(std::chrono::milliseconds(config_.state_deadline_ms)));
-  task_out_ = std::make_unique<dds::Writer<msg::TaskConfigPubSubType>>(
-      p, dds::topics::kTaskConfig, dds::qos::latest_writer());
+      dds::qos::Tuning{std::chrono::milliseconds(config_.state_deadline_ms)});
+  task_out_ = std::make_unique<dds::Writer<msg::TaskConfigPubSubType>>(p, dds::topics::kTaskConfig);
   if (config_.publish_demos) {
     demo_out_ = std::make_unique<dds::Writer<msg::DemoEventPubSubType>>(
-        p, dds::topics::kDemoState, dds::qos::lossless_writer(5000ms));
+        p, dds::topics::kDemoState, dds::qos::Tuning{.max_blocking = 5000ms});
   }
   // The readers are polled once per sample period (no notification).
   const OperatorMode mode = config_.operator_mode;
   if (mode == OperatorMode::kFollow || mode == OperatorMode::kNovice) {
     instruction_in_ = std::make_unique<dds::Reader<msg::InstructionPubSubType>>(
-        p, dds::topics::kInstruction, dds::qos::event_reader(64), 64);
+        p, dds::topics::kInstruction, 64);
     instruction_in_->set_notify([] {});
   }
   if (mode == OperatorMode::kJoystick) {
     joystick_in_ = std::make_unique<dds::Reader<msg::JoystickInputPubSubType>>(
-        p, dds::topics::kJoystick, dds::qos::event_reader(16), 64);
+        p, dds::topics::kJoystick, 64);
     joystick_in_->set_notify([] {});
   } else if (config_.publish_joystick) {
     // In joystick mode the input already is on the topic: publishing it again would feed the
     // simulator its own samples.
     joystick_out_ = std::make_unique<dds::Writer<msg::JoystickInputPubSubType>>(
-        p, dds::topics::kJoystick, dds::qos::event_writer(16));
+        p, dds::topics::kJoystick);
   }
   app::ServiceLoopOptions loop;
   loop.status_period = std::chrono::milliseconds(config_.status_period_ms);

@@ -19,16 +19,17 @@ using namespace std::chrono_literals;
 TrainerNode::TrainerNode(TrainerConfig config)
     : config_(std::move(config)), gate_(config_.publish_gate) {
   if (!config_.params.empty()) params_ = io::load_policy_params(config_.params);
-  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name);
+  participant_ = std::make_unique<dds::Participant>(config_.common.network, config_.common.name,
+                                                  dds::Role::kTrainer);
   auto& p = *participant_;
   dataset_in_ = std::make_unique<dds::Reader<msg::DatasetAnnouncementPubSubType>>(
-      p, dds::topics::kDataset, dds::qos::latest_reader(dds::topics::kMaxDatasets), 1024);
+      p, dds::topics::kDataset, 1024);
   segmentation_in_ = std::make_unique<dds::Reader<msg::SegmentationModelPubSubType>>(
-      p, dds::topics::kSegmentationModel, dds::qos::latest_reader(dds::topics::kMaxDatasets), 1024);
+      p, dds::topics::kSegmentationModel, 1024);
   segments_in_ = std::make_unique<dds::Reader<msg::DemoSegmentsPubSubType>>(
-      p, dds::topics::kSegments, dds::qos::latest_reader(dds::topics::kMaxDemoInstances), 65536);
+      p, dds::topics::kSegments, 65536);
   policy_out_ = std::make_unique<dds::Writer<msg::PolicyModelPubSubType>>(
-      p, dds::topics::kPolicyModel, dds::qos::latest_writer());
+      p, dds::topics::kPolicyModel);
   app::ServiceLoopOptions loop;
   loop.status_period = std::chrono::milliseconds(config_.status_period_ms);
   loop_ = std::make_unique<app::ServiceLoop>(p, config_.common.name, loop);

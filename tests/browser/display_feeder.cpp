@@ -154,13 +154,13 @@ int feeder_main(int argc, char** argv) {
   net.domain = domain;
   auto participant = std::make_unique<dds::Participant>(net, "display_feeder");
   auto ins_out = std::make_unique<dds::Writer<msg::InstructionPubSubType>>(
-      *participant, dds::topics::kInstruction, dds::qos::event_writer(32));
+      *participant, dds::topics::kInstruction);
   auto joy_out = std::make_unique<dds::Writer<msg::JoystickInputPubSubType>>(
-      *participant, dds::topics::kJoystick, dds::qos::event_writer(16));
+      *participant, dds::topics::kJoystick);
   std::unique_ptr<dds::Reader<msg::JoystickInputPubSubType>> joy_in;
   if (echo) {
     joy_in = std::make_unique<dds::Reader<msg::JoystickInputPubSubType>>(
-        *participant, dds::topics::kJoystick, dds::qos::event_reader(16), 256);
+        *participant, dds::topics::kJoystick, 256);
   }
 
   std::optional<msg::Instruction> instruction;

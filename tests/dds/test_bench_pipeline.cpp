@@ -90,8 +90,7 @@ TEST_F(PipelineTest, TrainsWhatOfflineTrainingGivesAndRecordsNewDemos) {
   open_participant(kDomainPipelineOffline);
   write_sim_dataset(dir_ / "data", robot_, 71);
   const std::string want_v1 = offline_policy(dir_ / "data" / "manifest.yaml", "offline1");
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 1024);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 1024);
   const std::string robot_line = "robot: " + kRobotFile.string() + "\n";
   auto& server = launch(kPolicyServerExe, write_config("ps", robot_line), "ps");
   const auto t = Clock::now();
@@ -143,8 +142,7 @@ TEST_F(PipelineTest, SegmenterKilledMidDatasetGivesTheSamePolicy) {
   const std::string want = offline_policy(dir_ / "data" / "manifest.yaml", "offline");
   std::size_t total = 0;
   for (const auto& d : io::load_dataset(dir_ / "data" / "manifest.yaml").demos) total += d.size();
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 1024);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 1024);
   // ~2.5 s of streaming, so the kill lands in the middle.
   launch(kIngestExe, write_config("ingest", "dataset_dir: data\npublish_rate: " +
                                                 std::to_string(total / 2.5) + "\n"),
@@ -198,9 +196,8 @@ TEST_F(PipelineTest, TrainerKilledMidDatasetGivesTheSamePolicy) {
   write_sim_dataset(dir_ / "data", robot_, 73, 2);
   const std::string want_v1 = offline_policy(dir_ / "data" / "manifest.yaml", "offline1");
   dds::Reader<msg::DatasetAnnouncementPubSubType> announcements(
-      *participant_, dds::topics::kDataset, dds::qos::latest_reader(), 16);
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 1024);
+      *participant_, dds::topics::kDataset, 16);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 1024);
   launch_pipeline();
   auto got = wait_store(1, 60s);
   ASSERT_EQ(got.size(), 1u) << logs();
@@ -288,10 +285,8 @@ TEST_F(PipelineTest, PolicyThatCannotTeachIsStoredButNotPublished) {
   open_participant(kDomainPipelineGate);
   write_sim_dataset(dir_ / "data", robot_, 75);
   std::ofstream(dir_ / "broken.yaml") << "guidance:\n  arrive_mahalanobis2: 1.0e6\n";
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 1024);
-  dds::Reader<msg::PolicyModelPubSubType> models(*participant_, dds::topics::kPolicyModel,
-                                                 dds::qos::latest_reader(), 16);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 1024);
+  dds::Reader<msg::PolicyModelPubSubType> models(*participant_, dds::topics::kPolicyModel, 16);
   auto& server = launch(kPolicyServerExe,
                         write_config("ps", "robot: " + kRobotFile.string() +
                                                "\nstatus_period_ms: 100\n"),
@@ -352,10 +347,8 @@ TEST_F(PipelineTest, PolicyForAnotherRobotIsRejectedOnTheWire) {
   const RobotModel loader =
       io::load_robot(fs::path(COTEACH_SOURCE_DIR) / "config/robots/wheel_loader.yaml");
   const TrainedPolicy other = train_test_policy(loader, 82);
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 1024);
-  dds::Writer<msg::PolicyModelPubSubType> models(*participant_, dds::topics::kPolicyModel,
-                                                 dds::qos::latest_writer());
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 1024);
+  dds::Writer<msg::PolicyModelPubSubType> models(*participant_, dds::topics::kPolicyModel);
   auto& server = launch(kPolicyServerExe,
                         write_config("ps", "robot: " + kRobotFile.string() +
                                                "\nmodel_store: store\nstatus_period_ms: 100\n"),

@@ -114,13 +114,11 @@ TEST_F(BenchTest, InstructionsEqualOfflineInstructor) {
   const Demonstration demo = expected_demo(robot_, kSimSeed);
 
   dds::Reader<msg::InstructionPubSubType> instructions(
-      *participant_, dds::topics::kInstruction, dds::qos::event_reader(64), 100000);
+      *participant_, dds::topics::kInstruction, 100000);
   dds::Reader<msg::RobotStatePubSubType> states(
-      *participant_, dds::topics::kLiveState, dds::qos::live_state_reader(200ms), 100000);
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 256);
-  dds::Reader<msg::TaskConfigPubSubType> tasks(*participant_, dds::topics::kTaskConfig,
-                                               dds::qos::latest_reader(), 16);
+      *participant_, dds::topics::kLiveState, 100000, dds::qos::Tuning{200ms});
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 256);
+  dds::Reader<msg::TaskConfigPubSubType> tasks(*participant_, dds::topics::kTaskConfig, 16);
 
   const auto t_start = Clock::now();
   auto& server = launch(kPolicyServerExe,
@@ -233,13 +231,10 @@ TEST_F(BenchTest, HotSwapRejectRollbackAndLateJoiner) {
   corrupt[corrupt.size() / 3] = corrupt[corrupt.size() / 3] == '1' ? '2' : '1';
 
   dds::Reader<msg::InstructionPubSubType> instructions(
-      *participant_, dds::topics::kInstruction, dds::qos::event_reader(64), 100000);
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 256);
-  dds::Writer<msg::PolicyModelPubSubType> models(*participant_, dds::topics::kPolicyModel,
-                                                 dds::qos::latest_writer());
-  dds::Writer<msg::PolicyCommandPubSubType> commands(*participant_, dds::topics::kPolicyCommand,
-                                                     dds::qos::event_writer(16));
+      *participant_, dds::topics::kInstruction, 100000);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 256);
+  dds::Writer<msg::PolicyModelPubSubType> models(*participant_, dds::topics::kPolicyModel);
+  dds::Writer<msg::PolicyCommandPubSubType> commands(*participant_, dds::topics::kPolicyCommand);
 
   const std::string robot_line = "robot: " + kRobotFile.string() + "\n";
   auto& server = launch(kPolicyServerExe, write_config("ps", robot_line), "ps");
@@ -410,11 +405,10 @@ TEST_F(BenchTest, SimulatedOperatorFollowsInstructions) {
   const TrainedPolicy trained = train_test_policy(robot_, 71);
   io::write_file_new(dir_ / "store" / policy_server::store_file_name(1), trained.text);
   dds::Reader<msg::InstructionPubSubType> instructions(
-      *participant_, dds::topics::kInstruction, dds::qos::event_reader(64), 100000);
+      *participant_, dds::topics::kInstruction, 100000);
   dds::Reader<msg::RobotStatePubSubType> states(
-      *participant_, dds::topics::kLiveState, dds::qos::live_state_reader(200ms), 100000);
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 256);
+      *participant_, dds::topics::kLiveState, 100000, dds::qos::Tuning{200ms});
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 256);
   const std::string robot_line = "robot: " + kRobotFile.string() + "\n";
   auto& server = launch(kPolicyServerExe, write_config("ps", robot_line + "model_store: store\n"),
                         "ps");
@@ -479,13 +473,11 @@ TEST_F(BenchTest, PolicyServerReportsNoTaskAndStaleState) {
   const TrainedPolicy trained = train_test_policy(robot_, 81);
   io::write_file_new(dir_ / "store" / policy_server::store_file_name(1), trained.text);
   dds::Reader<msg::InstructionPubSubType> instructions(
-      *participant_, dds::topics::kInstruction, dds::qos::event_reader(64), 10000);
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 256);
+      *participant_, dds::topics::kInstruction, 10000);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 256);
   dds::Writer<msg::RobotStatePubSubType> states(*participant_, dds::topics::kLiveState,
-                                                dds::qos::live_state_writer(200ms));
-  dds::Writer<msg::TaskConfigPubSubType> tasks(*participant_, dds::topics::kTaskConfig,
-                                               dds::qos::latest_writer());
+      dds::qos::Tuning{200ms});
+  dds::Writer<msg::TaskConfigPubSubType> tasks(*participant_, dds::topics::kTaskConfig);
   auto& server = launch(kPolicyServerExe,
                         write_config("ps", "robot: " + kRobotFile.string() +
                                                "\nmodel_store: store\nstate_deadline_ms: 200\n"),

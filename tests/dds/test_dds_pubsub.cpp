@@ -95,7 +95,7 @@ TEST_F(DdsPubSub, LoopbackRoundTripReliable) {
 
 TEST_F(DdsPubSub, LatestValueReachesLateJoiner) {
   Participant a(loopback(test::kDomainLatestLateJoin), "test_writer");
-  Writer<msg::PolicyModelPubSubType> w(a, topics::kPolicyModel, qos::latest_writer());
+  Writer<msg::PolicyModelPubSubType> w(a, topics::kPolicyModel);
   for (std::uint64_t v = 1; v <= 3; ++v) {
     msg::PolicyModel m;
     m.robot_name("excavator-1-14");
@@ -104,7 +104,7 @@ TEST_F(DdsPubSub, LatestValueReachesLateJoiner) {
     ASSERT_EQ(w.write(m), ReturnCode_t::RETCODE_OK);
   }
   Participant b(loopback(test::kDomainLatestLateJoin), "test_late");
-  Reader<msg::PolicyModelPubSubType> r(b, topics::kPolicyModel, qos::latest_reader(), 4);
+  Reader<msg::PolicyModelPubSubType> r(b, topics::kPolicyModel, 4);
   // Late joins may take ~2 s to match in Fast DDS 2.9 (fixed 1 s EDP heartbeat).
   auto m = r.take(10s);
   ASSERT_TRUE(m.has_value());
@@ -124,8 +124,8 @@ TEST_F(DdsPubSub, LatestValueReachesLateJoiner) {
 TEST_F(DdsPubSub, DeadlineMissedNamesTheSilentInstance) {
   Participant a(loopback(test::kDomainDeadline), "test_writer");
   Participant b(loopback(test::kDomainDeadline), "test_reader");
-  Writer<RobotStatePubSubType> w(a, topics::kLiveState, qos::live_state_writer(100ms));
-  Reader<RobotStatePubSubType> r(b, topics::kLiveState, qos::live_state_reader(100ms), 8);
+  Writer<RobotStatePubSubType> w(a, topics::kLiveState, qos::Tuning{100ms});
+  Reader<RobotStatePubSubType> r(b, topics::kLiveState, 8, qos::Tuning{100ms});
   ASSERT_TRUE(w.wait_for_matched(1, 10s));
   ASSERT_TRUE(r.wait_for_matched(1, 10s));
   ASSERT_EQ(w.write(state(0)), ReturnCode_t::RETCODE_OK);
@@ -144,8 +144,8 @@ TEST_F(DdsPubSub, DeadlineMissedNamesTheSilentInstance) {
 TEST_F(DdsPubSub, LosslessStreamDeliversEverySampleInOrder) {
   Participant a(loopback(test::kDomainLossless), "test_writer");
   Participant b(loopback(test::kDomainLossless), "test_reader");
-  Writer<msg::DemoEventPubSubType> w(a, topics::kDemoState, qos::lossless_writer(5000ms));
-  Reader<msg::DemoEventPubSubType> r(b, topics::kDemoState, qos::lossless_reader(), 10000);
+  Writer<msg::DemoEventPubSubType> w(a, topics::kDemoState, qos::Tuning{.max_blocking = 5000ms});
+  Reader<msg::DemoEventPubSubType> r(b, topics::kDemoState, 10000);
   ASSERT_TRUE(w.wait_for_matched(1, 10s));
   ASSERT_TRUE(r.wait_for_matched(1, 10s));
   constexpr std::uint64_t kCount = 5000;
@@ -186,6 +186,24 @@ TEST_F(DdsPubSub, ParticipantQosIsLoopbackOnlyByDefault) {
     }
   }
   EXPECT_TRUE(udp_whitelisted);
+}
+
+TEST_F(DdsPubSub, ARoleGetsOnlyTheEndpointsOfTheTopicTable) {
+  // The display's participant may read instructions but not publish a policy or instructions:
+  // what a secured site's permissions would refuse fails at start-up on loopback too.
+  Participant display(loopback(test::kDomainRoundTrip), "display", Role::kDisplay);
+  EXPECT_NO_THROW(Reader<msg::InstructionPubSubType>(display, topics::kInstruction, 4));
+  try {
+    Writer<msg::PolicyModelPubSubType> w(display, topics::kPolicyModel);
+    FAIL() << "the display could publish a policy";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("display publish rt/coteach/policy/model"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(Writer<msg::InstructionPubSubType>(display, topics::kInstruction), std::logic_error);
+  EXPECT_THROW(Reader<msg::PolicyModelPubSubType>(display, topics::kPolicyModel, 4),
+               std::logic_error);
 }
 
 TEST_F(DdsPubSub, SiteSettingsNeedSiteMode) {

@@ -33,8 +33,7 @@ TEST(ServiceLoop, ReportsStartChangesPeriodAndStop) {
   dds::NetworkConfig net;
   net.domain = test::kDomainServiceLoop;
   dds::Participant participant(net, "service_loop_test");
-  dds::Reader<msg::ServiceStatusPubSubType> status(participant, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 64);
+  dds::Reader<msg::ServiceStatusPubSubType> status(participant, dds::topics::kStatus, 64);
   ServiceLoopOptions options;
   options.status_period = 10s;  // only changes and the start and stop are seen within the test
   ServiceLoop loop(participant, "looped", options);

@@ -103,16 +103,16 @@ class SimJoystickBench : public ::testing::Test {
     net.domain = domain;
     participant_ = std::make_unique<dds::Participant>(net, "sim_joystick_test");
     states_ = std::make_unique<dds::Reader<msg::RobotStatePubSubType>>(
-        *participant_, dds::topics::kLiveState, dds::qos::live_state_reader(200ms), 100000);
+        *participant_, dds::topics::kLiveState, 100000, dds::qos::Tuning{200ms});
     // The simulator starts once a live-state and a task-configuration reader matched.
     tasks_ = std::make_unique<dds::Reader<msg::TaskConfigPubSubType>>(
-        *participant_, dds::topics::kTaskConfig, dds::qos::latest_reader(), 16);
+        *participant_, dds::topics::kTaskConfig, 16);
     if (joystick_writer) {
       joystick_out_ = std::make_unique<dds::Writer<msg::JoystickInputPubSubType>>(
-          *participant_, dds::topics::kJoystick, dds::qos::event_writer(16));
+          *participant_, dds::topics::kJoystick);
     } else {
       joystick_in_ = std::make_unique<dds::Reader<msg::JoystickInputPubSubType>>(
-          *participant_, dds::topics::kJoystick, dds::qos::event_reader(16), 100000);
+          *participant_, dds::topics::kJoystick, 100000);
     }
   }
   void launch_sim(const std::string& body) {

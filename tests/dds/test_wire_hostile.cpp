@@ -110,18 +110,14 @@ TEST_F(WireHostileTest, PolicyServerKeepsServing) {
   const std::size_t dof = robot_.dof();
 
   dds::Reader<msg::InstructionPubSubType> instructions(
-      *participant_, dds::topics::kInstruction, dds::qos::event_reader(64), 4096);
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 256);
+      *participant_, dds::topics::kInstruction, 4096);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 256);
   // A long deadline on both ends: this test sends single samples, not a 25 Hz stream.
   dds::Writer<msg::RobotStatePubSubType> states(*participant_, dds::topics::kLiveState,
-                                                dds::qos::live_state_writer(10s));
-  dds::Writer<msg::TaskConfigPubSubType> tasks(*participant_, dds::topics::kTaskConfig,
-                                               dds::qos::latest_writer());
-  dds::Writer<msg::PolicyModelPubSubType> policies(*participant_, dds::topics::kPolicyModel,
-                                                   dds::qos::latest_writer());
-  dds::Writer<msg::PolicyCommandPubSubType> commands(*participant_, dds::topics::kPolicyCommand,
-                                                     dds::qos::event_writer(16));
+      dds::qos::Tuning{10s});
+  dds::Writer<msg::TaskConfigPubSubType> tasks(*participant_, dds::topics::kTaskConfig);
+  dds::Writer<msg::PolicyModelPubSubType> policies(*participant_, dds::topics::kPolicyModel);
+  dds::Writer<msg::PolicyCommandPubSubType> commands(*participant_, dds::topics::kPolicyCommand);
 
   auto& server = launch(kPolicyServerExe,
                         write_config("ps", "robot: " + kRobotFile.string() +
@@ -412,12 +408,10 @@ TEST_F(WireHostileTest, IngestKeepsRecording) {
   const Demonstration& demo2 = simulated.demos[1].demo;
   const std::size_t dof = robot_.dof();
 
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 256);
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 256);
   dds::Writer<msg::DemoEventPubSubType> recordings(*participant_, dds::topics::kDemoState,
-                                                   dds::qos::lossless_writer(2000ms));
-  dds::Writer<msg::DatasetRequestPubSubType> requests(*participant_, dds::topics::kDatasetRequest,
-                                                      dds::qos::event_writer(64));
+      dds::qos::Tuning{.max_blocking = 2000ms});
+  dds::Writer<msg::DatasetRequestPubSubType> requests(*participant_, dds::topics::kDatasetRequest);
   auto& ingest = launch(kIngestExe,
                         write_config("ingest", "dataset_dir: data\nrobot: " + kRobotFile.string() +
                                                    "\nrobot_ids: [sim1]\nwatch_period_ms: 0\n"
@@ -616,14 +610,10 @@ TEST_F(WireHostileTest, IngestKeepsRecording) {
 
 TEST_F(WireHostileTest, DisplayKeepsServing) {
   open_participant(kDomainWireDisplay);
-  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus,
-                                                   dds::qos::latest_reader(), 256);
-  dds::Writer<msg::InstructionPubSubType> instructions(*participant_, dds::topics::kInstruction,
-                                                       dds::qos::event_writer(32));
-  dds::Writer<msg::JoystickInputPubSubType> joysticks(*participant_, dds::topics::kJoystick,
-                                                      dds::qos::event_writer(16));
-  dds::Writer<msg::ServiceStatusPubSubType> statuses(*participant_, dds::topics::kStatus,
-                                                     dds::qos::latest_writer());
+  dds::Reader<msg::ServiceStatusPubSubType> status(*participant_, dds::topics::kStatus, 256);
+  dds::Writer<msg::InstructionPubSubType> instructions(*participant_, dds::topics::kInstruction);
+  dds::Writer<msg::JoystickInputPubSubType> joysticks(*participant_, dds::topics::kJoystick);
+  dds::Writer<msg::ServiceStatusPubSubType> statuses(*participant_, dds::topics::kStatus);
   auto& display = launch(kDisplayExe,
                          write_config("display", "robot: " + kRobotFile.string() +
                                                      "\nrobot_id: sim1\nhttp_port: 0\n"
@@ -821,8 +811,8 @@ TEST_F(WireHostileTest, DisplayKeepsServing) {
       if (auto got = health()) {
         h = *got;
         // The status topic carries the display's own heartbeat too: at least ours.
-        taken = h["topics"][dds::topics::kJoystick]["samples"] == joystick_cases.size() &&
-                h["topics"][dds::topics::kStatus]["samples"].get<std::size_t>() >=
+        taken = h["topics"][dds::topics::kJoystick.name()]["samples"] == joystick_cases.size() &&
+                h["topics"][dds::topics::kStatus.name()]["samples"].get<std::size_t>() >=
                     status_cases.size();
       }
       if (!taken) {

@@ -24,7 +24,7 @@ double wall_time() {
 StatusReporter::StatusReporter(dds::Participant& participant, std::string service_name)
     : name_(std::move(service_name)),
       host_(host_name()),
-      writer_(participant, dds::topics::kStatus, dds::qos::latest_writer()) {}
+      writer_(participant, dds::topics::kStatus) {}
 
 void StatusReporter::publish(msg::ServiceState state, std::uint64_t policy_version,
                              const std::map<std::string, std::uint64_t>& counters,

@@ -1,5 +1,7 @@
 #include "coteach/dds/participant.hpp"
 
+#include "coteach/dds/endpoints.hpp"
+
 #include <arpa/inet.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -66,7 +68,9 @@ fdds::DomainParticipantQos participant_qos(const NetworkConfig& config, const st
   return qos;
 }
 
-Participant::Participant(const NetworkConfig& config, const std::string& name) : config_(config) {
+Participant::Participant(const NetworkConfig& config, const std::string& name,
+                         std::optional<Role> role)
+    : config_(config), role_(role) {
   const fdds::DomainParticipantQos qos = participant_qos(config, name);
   // No participant listener: one with the default mask would swallow the readers' callbacks.
   participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
@@ -107,6 +111,15 @@ fdds::Topic* Participant::find_or_create_topic(const std::string& name, fdds::Ty
   if (topic == nullptr) throw std::runtime_error("cannot create DDS topic " + name);
   topics_[name] = topic;
   return topic;
+}
+
+void check_role(const Participant& participant, const TopicSpec& spec, bool publish) {
+  if (!participant.role()) return;
+  const Role role = *participant.role();
+  if (publish ? role_publishes(role, spec) : role_subscribes(role, spec)) return;
+  throw std::logic_error(std::string("the topic table (topic_table.hpp) does not let ") +
+                         role_name(role) + (publish ? " publish " : " subscribe to ") +
+                         spec.name);
 }
 
 }  // namespace coteach::dds

@@ -2,6 +2,7 @@
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <stdexcept>
 
 namespace coteach::dds::qos {
 namespace fdds = eprosima::fastdds::dds;
@@ -133,6 +134,26 @@ fdds::DataReaderQos event_reader(int depth) {
   q.history().depth = depth;
   set_per_robot_limits(q.resource_limits(), depth);
   return q;
+}
+
+fdds::DataWriterQos writer_qos(const TopicSpec& spec, const Tuning& tuning) {
+  switch (spec.recipe) {
+    case Recipe::kLiveState: return live_state_writer(tuning.deadline);
+    case Recipe::kLossless: return lossless_writer(tuning.max_blocking);
+    case Recipe::kLatest: return latest_writer(spec.writer_depth);
+    case Recipe::kEvent: return event_writer(spec.writer_depth);
+  }
+  throw std::logic_error("unknown QoS recipe");
+}
+
+fdds::DataReaderQos reader_qos(const TopicSpec& spec, const Tuning& tuning) {
+  switch (spec.recipe) {
+    case Recipe::kLiveState: return live_state_reader(tuning.deadline);
+    case Recipe::kLossless: return lossless_reader();
+    case Recipe::kLatest: return latest_reader(spec.reader_depth);
+    case Recipe::kEvent: return event_reader(spec.reader_depth);
+  }
+  throw std::logic_error("unknown QoS recipe");
 }
 
 }  // namespace coteach::dds::qos

@@ -20,10 +20,16 @@
 #include <vector>
 
 #include "coteach/dds/participant.hpp"
+#include "coteach/dds/qos.hpp"
+#include "coteach/dds/topics.hpp"
 
 namespace coteach::dds {
 
 using Clock = std::chrono::steady_clock;
+
+/// Throws std::logic_error when the participant has a role the topic table does not let
+/// publish (`publish`) or subscribe to the topic.
+void check_role(const Participant& participant, const TopicSpec& spec, bool publish);
 
 /// Waits (bounded) until `count` endpoints are matched; shared by writers and readers.
 class MatchCounter {
@@ -55,15 +61,30 @@ class Writer {
  public:
   using Message = typename PubSubType::type;
 
-  /// Throws std::runtime_error when the writer cannot be created (e.g. inconsistent QoS).
+  /// A writer on a topic of the table, with the table's QoS recipe and depths. Throws
+  /// std::runtime_error when the writer cannot be created.
+  explicit Writer(Participant& participant, Topic<PubSubType> topic,
+                  const qos::Tuning& tuning = {})
+      : Writer(participant, topic.name(), qos::writer_qos(topic.spec(), tuning), &topic.spec()) {}
+
+  /// A writer with a QoS of its own, on any topic name: for tests of the QoS recipes and of
+  /// misbehaving peers only (services use the table).
   Writer(Participant& participant, const std::string& topic_name,
          const eprosima::fastdds::dds::DataWriterQos& qos)
+      : Writer(participant, topic_name, qos, nullptr) {}
+
+ private:
+  Writer(Participant& participant, const std::string& topic_name,
+         const eprosima::fastdds::dds::DataWriterQos& qos, const TopicSpec* spec)
       : participant_(participant) {
+    if (spec != nullptr) check_role(participant, *spec, true);
     auto* topic = participant.topic<PubSubType>(topic_name);
     writer_ = participant.publisher()->create_datawriter(
         topic, qos, &listener_, eprosima::fastdds::dds::StatusMask::publication_matched());
     if (writer_ == nullptr) throw std::runtime_error("cannot create DDS writer on " + topic_name);
   }
+
+ public:
   ~Writer() {
     writer_->set_listener(nullptr);
     participant_.publisher()->delete_datawriter(writer_);
@@ -130,11 +151,26 @@ class Reader {
  public:
   using Message = typename PubSubType::type;
 
-  /// queue_capacity >= 1; when full, the oldest sample is dropped (and counted).
+  /// A reader on a topic of the table, with the table's QoS recipe and depths. queue_capacity
+  /// >= 1 is this process's own buffer: when full, the oldest sample is dropped (and counted).
+  Reader(Participant& participant, Topic<PubSubType> topic, std::size_t queue_capacity,
+         const qos::Tuning& tuning = {})
+      : Reader(participant, topic.name(), qos::reader_qos(topic.spec(), tuning), queue_capacity,
+               &topic.spec()) {}
+
+  /// A reader with a QoS of its own, on any topic name: for tests of the QoS recipes and of
+  /// misbehaving peers only (services use the table).
   Reader(Participant& participant, const std::string& topic_name,
          const eprosima::fastdds::dds::DataReaderQos& qos, std::size_t queue_capacity)
+      : Reader(participant, topic_name, qos, queue_capacity, nullptr) {}
+
+ private:
+  Reader(Participant& participant, const std::string& topic_name,
+         const eprosima::fastdds::dds::DataReaderQos& qos, std::size_t queue_capacity,
+         const TopicSpec* spec)
       : participant_(participant), listener_(*this), capacity_(queue_capacity) {
     if (capacity_ == 0) throw std::invalid_argument("reader queue capacity must be >= 1");
+    if (spec != nullptr) check_role(participant, *spec, false);
     auto* topic = participant.topic<PubSubType>(topic_name);
     namespace fdds = eprosima::fastdds::dds;
     const fdds::StatusMask mask = fdds::StatusMask::data_available() <<
@@ -143,6 +179,8 @@ class Reader {
     reader_ = participant.subscriber()->create_datareader(topic, qos, &listener_, mask);
     if (reader_ == nullptr) throw std::runtime_error("cannot create DDS reader on " + topic_name);
   }
+
+ public:
   ~Reader() {
     reader_->set_listener(nullptr);
     participant_.subscriber()->delete_datareader(reader_);

@@ -9,9 +9,11 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "coteach/dds/network.hpp"
+#include "coteach/dds/topic_table.hpp"
 
 namespace coteach::dds {
 
@@ -27,8 +29,12 @@ eprosima::fastdds::dds::DomainParticipantQos participant_qos(const NetworkConfig
 /// Thread-safe: topic() may be called from several threads.
 class Participant {
  public:
-  /// Throws std::runtime_error when Fast DDS refuses to create the participant.
-  Participant(const NetworkConfig& config, const std::string& name);
+  /// Throws std::runtime_error when Fast DDS refuses to create the participant. A participant
+  /// with a role may only create the endpoints the topic table gives that role (a writer or
+  /// reader outside it throws std::logic_error: on a secured site its permissions would refuse
+  /// it). Tests and benches that play several roles leave it unset.
+  Participant(const NetworkConfig& config, const std::string& name,
+              std::optional<Role> role = std::nullopt);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -46,12 +52,14 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   const NetworkConfig& config() const { return config_; }
+  const std::optional<Role>& role() const { return role_; }
 
  private:
   eprosima::fastdds::dds::Topic* find_or_create_topic(const std::string& name,
                                                       eprosima::fastdds::dds::TypeSupport type);
 
   NetworkConfig config_;
+  std::optional<Role> role_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

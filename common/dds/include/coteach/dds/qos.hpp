@@ -7,6 +7,8 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include "coteach/dds/topic_table.hpp"
+
 namespace coteach::dds::qos {
 
 using Milliseconds = std::chrono::milliseconds;
@@ -34,5 +36,17 @@ eprosima::fastdds::dds::DataReaderQos latest_reader(int max_instances = 64);
 /// RELIABLE, VOLATILE, KEEP_LAST `depth`.
 eprosima::fastdds::dds::DataWriterQos event_writer(int depth);
 eprosima::fastdds::dds::DataReaderQos event_reader(int depth);
+
+/// The per-process settings a recipe leaves open; everything else comes from the topic table.
+struct Tuning {
+  /// kLiveState: the writer's offered / the reader's requested DEADLINE (reader >= writer).
+  Milliseconds deadline{200};
+  /// kLossless writers: how long write() blocks on a full history before RETCODE_TIMEOUT.
+  Milliseconds max_blocking{200};
+};
+
+/// The writer / reader QoS of a topic: its recipe with the table's depths.
+eprosima::fastdds::dds::DataWriterQos writer_qos(const TopicSpec& spec, const Tuning& tuning);
+eprosima::fastdds::dds::DataReaderQos reader_qos(const TopicSpec& spec, const Tuning& tuning);
 
 }  // namespace coteach::dds::qos

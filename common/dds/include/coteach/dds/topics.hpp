@@ -1,24 +1,43 @@
 #pragma once
-// Topic names (ROS 2 mapping: "rt/" + the ROS topic name). docs/topics.md describes each.
-namespace coteach::dds::topics {
+// Typed topic constants, one per row of the topic table (topic_table.hpp): the
+// constant pairs the topic with its generated type, so a reader or writer built
+// from it cannot get the name, type or QoS wrong. docs/topics.md describes each
+// topic.
+#include "coteach/dds/topic_table.hpp"
+#include "coteach/msg/DatasetPubSubTypes.h"
+#include "coteach/msg/InstructionPubSubTypes.h"
+#include "coteach/msg/PolicyModelPubSubTypes.h"
+#include "coteach/msg/RobotStatePubSubTypes.h"
+#include "coteach/msg/SegmentsPubSubTypes.h"
+#include "coteach/msg/StatusPubSubTypes.h"
+#include "coteach/msg/TaskConfigPubSubTypes.h"
 
-inline constexpr const char* kLiveState = "rt/coteach/state/live";          // RobotState
-inline constexpr const char* kDemoState = "rt/coteach/state/demo";          // DemoEvent (robots)
-inline constexpr const char* kDataset = "rt/coteach/dataset";               // DatasetAnnouncement
-inline constexpr const char* kDatasetDemo = "rt/coteach/dataset/demo";      // DemoEvent (ingest)
-inline constexpr const char* kDatasetRequest = "rt/coteach/dataset/request";  // DatasetRequest
-inline constexpr const char* kTaskConfig = "rt/coteach/task_config";        // TaskConfig
-inline constexpr const char* kPolicyModel = "rt/coteach/policy/model";      // PolicyModel
-inline constexpr const char* kPolicyCommand = "rt/coteach/policy/command";  // PolicyCommand
-inline constexpr const char* kInstruction = "rt/coteach/instruction";       // Instruction
-inline constexpr const char* kJoystick = "rt/coteach/joystick";             // JoystickInput
-inline constexpr const char* kStatus = "rt/coteach/status";                 // ServiceStatus
-inline constexpr const char* kSegmentationModel =
-    "rt/coteach/segmentation/model";                                         // SegmentationModel
-inline constexpr const char* kSegments = "rt/coteach/segmentation/segments";  // DemoSegments
+namespace coteach::dds {
 
-// Instance limits both ends of a topic must agree on (the latest_* recipes' max_instances).
-inline constexpr int kMaxDatasets = 256;        // kDataset, kSegmentationModel: one per dataset
-inline constexpr int kMaxDemoInstances = 8192;  // kSegments: one per (dataset, demo)
+/// A row of the topic table bound to its generated PubSubType.
+template <class PubSubType>
+struct Topic {
+  TopicId id;
+  const TopicSpec &spec() const { return topic_spec(id); }
+  const char *name() const { return spec().name; }
+};
 
-}  // namespace coteach::dds::topics
+namespace topics {
+
+inline constexpr Topic<msg::RobotStatePubSubType> kLiveState{TopicId::kLiveState};
+inline constexpr Topic<msg::DemoEventPubSubType> kDemoState{TopicId::kDemoState};
+inline constexpr Topic<msg::DatasetAnnouncementPubSubType> kDataset{TopicId::kDataset};
+inline constexpr Topic<msg::DemoEventPubSubType> kDatasetDemo{TopicId::kDatasetDemo};
+inline constexpr Topic<msg::DatasetRequestPubSubType> kDatasetRequest{TopicId::kDatasetRequest};
+inline constexpr Topic<msg::TaskConfigPubSubType> kTaskConfig{TopicId::kTaskConfig};
+inline constexpr Topic<msg::SegmentationModelPubSubType> kSegmentationModel{
+    TopicId::kSegmentationModel};
+inline constexpr Topic<msg::DemoSegmentsPubSubType> kSegments{TopicId::kSegments};
+inline constexpr Topic<msg::PolicyModelPubSubType> kPolicyModel{TopicId::kPolicyModel};
+inline constexpr Topic<msg::PolicyCommandPubSubType> kPolicyCommand{TopicId::kPolicyCommand};
+inline constexpr Topic<msg::InstructionPubSubType> kInstruction{TopicId::kInstruction};
+inline constexpr Topic<msg::JoystickInputPubSubType> kJoystick{TopicId::kJoystick};
+inline constexpr Topic<msg::ServiceStatusPubSubType> kStatus{TopicId::kStatus};
+
+}  // namespace topics
+}  // namespace coteach::dds

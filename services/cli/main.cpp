@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "validators.hpp"
 #include "rehearse_command.hpp"
+#include "security_command.hpp"
 #include "study_command.hpp"
 #include "coteach/dds/topic_table.hpp"
 #include "coteach/io/error.hpp"
@@ -165,6 +166,7 @@ int main(int argc, char** argv) {
   // `coteach study` (simulated teaching study) registers its own options.
   cli::StudyCommand study(app);
   cli::RehearseCommand rehearse(app);
+  cli::SecurityCommand security(app);
   CLI::App* c_topics = app.add_subcommand(
       "topics", "print the topic table (names, types, QoS, who publishes and subscribes) as Markdown");
 
@@ -192,6 +194,7 @@ int main(int argc, char** argv) {
     if (*c_cal) return cli::calibrate(cal);
     if (study.selected()) return study.run();
     if (rehearse.selected()) return rehearse.run();
+    if (security.selected()) return security.run();
     if (*c_topics) {
       std::cout << coteach::dds::topic_table_markdown();
       return 0;

@@ -1,8 +1,6 @@
 #include "study_command.hpp"
 
-#include <spawn.h>
 #include <spdlog/spdlog.h>
-#include <sys/wait.h>
 
 #include <cerrno>
 #include <cstring>
@@ -21,8 +19,7 @@
 #include "coteach/study/report.hpp"
 #include "coteach/study/study.hpp"
 #include "coteach/study/study_yaml.hpp"
-
-extern char** environ;
+#include "subprocess.hpp"
 
 namespace coteach::cli {
 namespace fs = std::filesystem;
@@ -32,26 +29,7 @@ namespace {
 // Runs `gnuplot script` in dir; the script writes its PNG to a temporary name that is renamed
 // into place afterwards, so a reader never sees a half-written image.
 void run_gnuplot(const fs::path& dir, const std::string& script_name) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
-  std::string program = "gnuplot";
-  std::vector<char*> argv = {program.data(), const_cast<char*>(script_name.c_str()), nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc == ENOENT) {
-    throw std::runtime_error(
-        "gnuplot not found on PATH: the box plots need it (Debian: apt-get install gnuplot-nox)");
-  }
-  if (rc != 0) throw std::runtime_error(std::string("cannot start gnuplot: ") + std::strerror(rc));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error("waiting for gnuplot failed");
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw std::runtime_error("gnuplot failed on " + (dir / script_name).string());
-  }
+  run_program_checked({"gnuplot", script_name}, dir, "gnuplot-nox");
 }
 
 void plot(const fs::path& dir, const std::string& name, bool retention) {

@@ -13,6 +13,14 @@ gtest_discover_tests(test_dds_pubsub WORKING_DIRECTORY ${dds_test_dir} DISCOVERY
   PROPERTIES LABELS dds TIMEOUT 60 ENVIRONMENT_MODIFICATION "${dds_test_env}"
   RESOURCE_LOCK dds_pubsub_domains)
 
+# DDS Security on loopback, with a site made by the real `coteach security` command.
+add_executable(test_dds_security test_dds_security.cpp)
+target_link_libraries(test_dds_security PRIVATE coteach_dds GTest::gtest_main)
+target_compile_definitions(test_dds_security PRIVATE COTEACH_CLI_EXE="$<TARGET_FILE:coteach>")
+add_dependencies(test_dds_security coteach)
+gtest_discover_tests(test_dds_security WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds TIMEOUT 90 ENVIRONMENT_MODIFICATION "${dds_test_env}")
+
 add_executable(test_service_loop test_service_loop.cpp)
 target_link_libraries(test_service_loop PRIVATE coteach_app GTest::gtest_main)
 gtest_discover_tests(test_service_loop WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
@@ -73,7 +81,9 @@ gtest_discover_tests(test_sim_joystick WORKING_DIRECTORY ${dds_test_dir} DISCOVE
 add_executable(test_service_configs test_service_configs.cpp)
 target_link_libraries(test_service_configs PRIVATE coteach_policy_server coteach_sim_node
   coteach_trainer coteach_display coteach_ingest coteach_segmenter GTest::gtest_main)
-target_compile_definitions(test_service_configs PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(test_service_configs PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  COTEACH_CLI_EXE="$<TARGET_FILE:coteach>")
+add_dependencies(test_service_configs coteach)
 gtest_discover_tests(test_service_configs WORKING_DIRECTORY ${dds_test_dir} DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds TIMEOUT 30 ENVIRONMENT_MODIFICATION "${dds_test_env}")
 

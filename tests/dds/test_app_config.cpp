@@ -20,7 +20,7 @@ TEST(AppConfig, EmptyMeansLoopbackDefaults) {
 TEST(AppConfig, ReadsTypedValuesAndNetwork) {
   ConfigMap c = ConfigMap::from_text(
       "name: ps1\nrate: 12.5\nnetwork:\n  domain: 7\n  mode: site\n"
-      "  interfaces: [10.1.2.3]\n  discovery_server: 10.1.2.1:11811\n",
+      "  interfaces: [10.1.2.3]\n  discovery_server: 10.1.2.1:11811\n  security: off\n",
       "/etc/coteach/x.yaml");
   CommonConfig common;
   read_common(c, common, "svc");
@@ -33,11 +33,45 @@ TEST(AppConfig, ReadsTypedValuesAndNetwork) {
   EXPECT_EQ(common.network.mode, dds::NetworkMode::kSite);
   EXPECT_EQ(common.network.interfaces, std::vector<std::string>{"10.1.2.3"});
   EXPECT_EQ(common.network.discovery_servers, std::vector<std::string>{"10.1.2.1:11811"});
+  EXPECT_EQ(common.network.security.mode, dds::SecurityMode::kOff);
+}
+
+TEST(AppConfig, SiteModeRequiresSecurityOnOrExplicitlyOff) {
+  auto error = [](const std::string& text) {
+    ConfigMap c = ConfigMap::from_text(text, "/etc/coteach/s.yaml");
+    CommonConfig common;
+    try {
+      read_common(c, common, "svc");
+    } catch (const io::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string missing = error("network:\n  mode: site\n");
+  EXPECT_NE(missing.find("s.yaml:2"), std::string::npos) << missing;
+  EXPECT_NE(missing.find("site mode requires DDS security"), std::string::npos) << missing;
+  const std::string bad = error("network:\n  mode: site\n  security: maybe\n");
+  EXPECT_NE(bad.find("s.yaml:3"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("network.security"), std::string::npos) << bad;
+  const std::string no_dir =
+      error("network:\n  mode: site\n  security:\n    dir: /nonexistent/coteach-security\n");
+  EXPECT_NE(no_dir.find("s.yaml:4"), std::string::npos) << no_dir;
+  EXPECT_NE(no_dir.find("network.security.dir"), std::string::npos) << no_dir;
+  EXPECT_NE(no_dir.find("does not exist"), std::string::npos) << no_dir;
+  // A directory without this identity's files names the first missing one.
+  const auto dir = std::filesystem::temp_directory_path() / "coteach_empty_security_dir";
+  std::filesystem::create_directories(dir);
+  const std::string no_files = error("network:\n  mode: site\n  security:\n    dir: " +
+                                     dir.string() + "\n    identity: cab1\n");
+  EXPECT_NE(no_files.find("identity_ca.pem' does not exist"), std::string::npos) << no_files;
+  EXPECT_NE(no_files.find("coteach security issue cab1"), std::string::npos) << no_files;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(AppConfig, RedundantDiscoveryServersAndNotBothForms) {
   ConfigMap c = ConfigMap::from_text(
-      "network:\n  mode: site\n  discovery_servers: [10.1.2.1:11811, 10.1.2.2:11812]\n",
+      "network:\n  mode: site\n  discovery_servers: [10.1.2.1:11811, 10.1.2.2:11812]\n"
+      "  security: off\n",
       "/etc/coteach/x.yaml");
   CommonConfig common;
   read_common(c, common, "svc");

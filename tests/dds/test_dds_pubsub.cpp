@@ -211,6 +211,8 @@ TEST_F(DdsPubSub, SiteSettingsNeedSiteMode) {
   c.interfaces = {"10.0.0.5"};
   EXPECT_THROW(validate_network_config(c), std::invalid_argument);
   c.mode = NetworkMode::kSite;
+  EXPECT_THROW(validate_network_config(c), std::invalid_argument);  // security unset
+  c.security.mode = SecurityMode::kOff;
   EXPECT_NO_THROW(validate_network_config(c));
   c.discovery_servers = {"10.0.0.1"};
   EXPECT_THROW(validate_network_config(c), std::invalid_argument);

@@ -51,6 +51,7 @@ enum TestDomain : int {
   kDomainDeadline = 173,
   kDomainLossless = 174,
   kDomainServiceLoop = 175,
+  kDomainSecurity = 176,  // 176..179
   kDomainWirePolicyServer = 195,
   kDomainWireIngest = 196,
   kDomainWireDisplay = 197,

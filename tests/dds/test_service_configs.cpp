@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -26,6 +27,31 @@ app::LaunchOptions with(const std::string& file) {
   return o;
 }
 
+// A site security directory made by the real command, with an identity per service name.
+std::filesystem::path make_security(const std::filesystem::path& dir) {
+  const std::string cli = COTEACH_CLI_EXE;
+  std::string script = cli + " security init --out " + dir.string() + " > /dev/null 2>&1";
+  for (const char* id : {"ingest", "segmenter", "trainer", "policy_server", "display", "sim"}) {
+    script += " && " + cli + " security issue " + id + " --dir " + dir.string() + " > /dev/null";
+  }
+  EXPECT_EQ(std::system(script.c_str()), 0) << script;
+  return dir;
+}
+
+// A copy of a configuration file with its absolute site paths replaced.
+void copy_replacing(const std::filesystem::path& from, const std::filesystem::path& to,
+                    const std::vector<std::pair<std::string, std::string>>& replacements) {
+  std::ifstream in(from);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& [old_text, new_text] : replacements) {
+    for (std::size_t at = 0; (at = text.find(old_text, at)) != std::string::npos;
+         at += new_text.size()) {
+      text.replace(at, old_text.size(), new_text);
+    }
+  }
+  std::ofstream(to) << text;
+}
+
 TEST(ServiceConfigs, ExamplesLoad) {
   const auto ps = policy_server::load_policy_server_config(with("policy_server.yaml"));
   EXPECT_EQ(ps.common.network.mode, dds::NetworkMode::kLoopback);
@@ -45,10 +71,47 @@ TEST(ServiceConfigs, ExamplesLoad) {
   EXPECT_TRUE(tr.publish_gate.enabled);
   EXPECT_EQ(tr.publish_gate.world, "excavator");
   EXPECT_EQ(tr.publish_gate.placements, 20);
-  const auto site = policy_server::load_policy_server_config(with("site-example.yaml"));
+}
+
+TEST(ServiceConfigs, SiteExampleLoadsWithItsSecurity) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("coteach_site_example_" +
+                                                     std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "services");
+  const fs::path security = make_security(dir / "security");
+  fs::copy(fs::path(COTEACH_SOURCE_DIR) / "config/robots", dir / "robots",
+           fs::copy_options::recursive);
+  copy_replacing(kDir / "site-example.yaml", dir / "services/site-example.yaml",
+                 {{"/etc/coteach/security", security.string()},
+                  {"/var/lib/coteach", (dir / "state").string()}});
+  app::LaunchOptions o;
+  o.config = dir / "services/site-example.yaml";
+  const auto site = policy_server::load_policy_server_config(o);
   EXPECT_EQ(site.common.network.mode, dds::NetworkMode::kSite);
-  EXPECT_EQ(site.common.network.discovery_servers,
-            (std::vector<std::string>{"10.20.0.2:11811", "10.20.0.3:11812"}));
+  EXPECT_EQ(site.common.network.initial_peers,
+            (std::vector<std::string>{"10.20.0.2", "10.20.0.11", "10.20.0.15"}));
+  EXPECT_EQ(site.common.network.security.mode, dds::SecurityMode::kOn);
+  EXPECT_EQ(site.common.network.security.identity, "policy_server");
+  // The same file without its security section is refused, naming the file and the field.
+  std::ifstream in(kDir / "site-example.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto cut = text.find("  security:\n");
+  ASSERT_NE(cut, std::string::npos);
+  const auto robot = text.find("robot:");
+  std::ofstream(dir / "services/no-security.yaml")
+      << text.substr(0, cut) << text.substr(robot);
+  o.config = dir / "services/no-security.yaml";
+  try {
+    (void)policy_server::load_policy_server_config(o);
+    FAIL() << "a site configuration without security loaded";
+  } catch (const io::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("no-security.yaml:"), std::string::npos) << what;
+    EXPECT_NE(what.find("network"), std::string::npos) << what;
+    EXPECT_NE(what.find("security: off"), std::string::npos) << what;
+  }
+  fs::remove_all(dir);
 }
 
 // deploy/site: the three hosts' configurations load with their services' loaders, each in site
@@ -64,15 +127,13 @@ TEST(ServiceConfigs, SiteHostsLoad) {
   fs::create_directories(dir / "robots");
   fs::copy(fs::path(COTEACH_SOURCE_DIR) / "config/robots", dir / "robots",
            fs::copy_options::recursive);
+  const fs::path security = make_security(dir / "security");
   std::size_t copied = 0;
   for (const auto& e : fs::directory_iterator(src)) {
     if (e.path().extension() != ".yaml") continue;
-    std::ifstream in(e.path());
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    for (std::size_t at; (at = text.find("/var/lib/coteach")) != std::string::npos;) {
-      text.replace(at, 16, (dir / "state").string());
-    }
-    std::ofstream(dir / e.path().filename()) << text;
+    copy_replacing(e.path(), dir / e.path().filename(),
+                   {{"/var/lib/coteach", (dir / "state").string()},
+                    {"/etc/coteach/security", security.string()}});
     ++copied;
   }
   EXPECT_EQ(copied, 6u);
@@ -81,11 +142,13 @@ TEST(ServiceConfigs, SiteHostsLoad) {
     o.config = dir / file;
     return o;
   };
-  const std::vector<std::string> servers{"10.20.0.2:11811", "10.20.0.2:11812"};
+  const std::vector<std::string> peers{"10.20.0.2", "10.20.0.30", "10.20.0.11"};
   auto expect_site = [&](const dds::NetworkConfig& n, const std::string& address) {
     EXPECT_EQ(n.mode, dds::NetworkMode::kSite);
     EXPECT_EQ(n.interfaces, std::vector<std::string>{address});
-    EXPECT_EQ(n.discovery_servers, servers);
+    EXPECT_EQ(n.initial_peers, peers);
+    EXPECT_TRUE(n.discovery_servers.empty());
+    EXPECT_EQ(n.security.mode, dds::SecurityMode::kOn);
   };
   expect_site(ingest::load_ingest_config(at("server-ingest.yaml")).common.network, "10.20.0.2");
   expect_site(segmenter::load_segmenter_config(at("server-segmenter.yaml")).common.network,

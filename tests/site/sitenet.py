@@ -121,13 +121,20 @@ class Site:
             sh("ip", "netns", "delete", h, check=False)
 
 
-def service_config(path, name, host_addr, domain, servers, body):
-    """A service's configuration in site mode on its host's interface."""
-    servers_yaml = ", ".join(servers)
+def service_config(path, name, host_addr, domain, servers, body, security=None, peers=None):
+    """A service's configuration in site mode on its host's interface: with discovery servers
+    and `security: off`, or, given a security directory (and identity name), secured with
+    unicast discovery of `peers`."""
+    if security is None:
+        discovery = f"discovery_servers: [{', '.join(servers)}], security: off"
+    else:
+        directory, identity = security
+        discovery = (f"initial_peers: [{', '.join(peers)}], "
+                     f"security: {{dir: {directory}, identity: {identity}}}")
     with open(path, "w") as f:
         f.write(f"name: {name}\nlog_level: info\n"
                 f"network: {{domain: {domain}, mode: site, interfaces: [{host_addr}], "
-                f"discovery_servers: [{servers_yaml}]}}\n" + body)
+                f"{discovery}}}\n" + body)
 
 
 def read_json(path):

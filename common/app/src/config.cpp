@@ -51,6 +51,7 @@ ConfigMap::ConfigMap(YAML::Node node, std::string source, std::string prefix,
       base_dir_(std::move(base_dir)) {}
 
 bool ConfigMap::has(const std::string& key) const { return node_.IsMap() && node_[key]; }
+bool ConfigMap::has_mapping(const std::string& key) const { return has(key) && node_[key].IsMap(); }
 
 int ConfigMap::line_of(const std::string& key) const {
   if (has(key)) {
@@ -187,6 +188,40 @@ void ConfigMap::finish() const {
   for (const auto& [key, c] : children_) c.finish();
 }
 
+namespace {
+
+// network.security: `off`, or {dir: DIR, identity: NAME}; the files must exist (FILE:LINE).
+void read_security(ConfigMap& net, dds::SecurityConfig& out, const std::string& name) {
+  if (!net.has("security")) return;
+  if (!net.has_mapping("security")) {
+    std::string value;
+    net.optional("security", value);
+    if (value != "off") net.fail("security", "expected {dir: DIR, identity: NAME} or 'off'");
+    out.mode = dds::SecurityMode::kOff;
+    return;
+  }
+  ConfigMap& sec = net.child("security");
+  std::filesystem::path dir;
+  sec.required_path("dir", dir, "the site's security directory (coteach security init)");
+  sec.check_directory("dir", dir, "security directory", false);
+  out.mode = dds::SecurityMode::kOn;
+  out.dir = std::filesystem::absolute(dir).lexically_normal().string();
+  out.identity = name;
+  sec.optional("identity", out.identity);
+  if (out.identity.empty() || out.identity.find('/') != std::string::npos ||
+      out.identity == "." || out.identity == "..") {
+    sec.fail("identity", "must be a plain name (a subdirectory of the security directory)");
+  }
+  const std::string missing = dds::missing_security_file(dds::security_files(out));
+  if (!missing.empty()) {
+    sec.fail(sec.has("identity") ? "identity" : "dir",
+             missing + " (`coteach security issue " + out.identity + " --role ROLE --dir " +
+                 out.dir + "` makes it)");
+  }
+}
+
+}  // namespace
+
 void read_common(ConfigMap& config, CommonConfig& out, const std::string& default_name) {
   out.name = default_name;
   config.optional("name", out.name);
@@ -217,6 +252,7 @@ void read_common(ConfigMap& config, CommonConfig& out, const std::string& defaul
     out.network.discovery_servers.push_back(single);
   }
   net.optional("shm", out.network.shm);
+  read_security(net, out.network.security, out.name);
   try {
     dds::validate_network_config(out.network);
   } catch (const std::invalid_argument& e) {

@@ -24,6 +24,30 @@ rtps::Locator_t udp_locator(const std::string& ip, std::uint32_t port) {
   return loc;
 }
 
+// The built-in plugins of DDS Security 1.1: PKI-DH authentication, Access-Permissions (signed
+// governance and permissions), AES-GCM-GMAC cryptography.
+void add_security(fdds::DomainParticipantQos& qos, const SecurityConfig& config) {
+  const SecurityFiles files = security_files(config);
+  const std::string missing = missing_security_file(files);
+  if (!missing.empty()) {
+    throw std::runtime_error("DDS security file " + missing + " (identity '" + config.identity +
+                             "': `coteach security issue " + config.identity + " --dir " +
+                             config.dir + "` makes it)");
+  }
+  auto& p = qos.properties().properties();
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+  p.emplace_back(auth + "identity_ca", "file://" + files.identity_ca);
+  p.emplace_back(auth + "identity_certificate", "file://" + files.identity_certificate);
+  p.emplace_back(auth + "private_key", "file://" + files.private_key);
+  p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+  p.emplace_back(access + "permissions_ca", "file://" + files.permissions_ca);
+  p.emplace_back(access + "governance", "file://" + files.governance);
+  p.emplace_back(access + "permissions", "file://" + files.permissions);
+  p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 }  // namespace
 
 fdds::DomainParticipantQos participant_qos(const NetworkConfig& config, const std::string& name) {
@@ -60,6 +84,7 @@ fdds::DomainParticipantQos participant_qos(const NetworkConfig& config, const st
           eprosima::fastrtps::Duration_t(0, 100000000);
     }
   }
+  if (config.security.mode == SecurityMode::kOn) add_security(qos, config.security);
   qos.transport().user_transports.push_back(udp);
   if (config.shm) {
     qos.transport().user_transports.push_back(
@@ -72,12 +97,18 @@ Participant::Participant(const NetworkConfig& config, const std::string& name,
                          std::optional<Role> role)
     : config_(config), role_(role) {
   const fdds::DomainParticipantQos qos = participant_qos(config, name);
-  // No participant listener: one with the default mask would swallow the readers' callbacks.
   participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
-      static_cast<fdds::DomainId_t>(config.domain), qos, nullptr, fdds::StatusMask::none());
+      static_cast<fdds::DomainId_t>(config.domain), qos, &listener_, fdds::StatusMask::none());
   if (participant_ == nullptr) {
+    std::string why;
+    if (config.security.mode == SecurityMode::kOn) {
+      why = " with DDS security (identity '" + config.security.identity +
+            "'): check that its certificate and permissions were issued by this site's CAs "
+            "and are not expired (`coteach security check --dir " + config.security.dir +
+            "`)";
+    }
     throw std::runtime_error("cannot create DDS participant '" + name + "' on domain " +
-                             std::to_string(config.domain));
+                             std::to_string(config.domain) + why);
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -111,6 +142,15 @@ fdds::Topic* Participant::find_or_create_topic(const std::string& name, fdds::Ty
   if (topic == nullptr) throw std::runtime_error("cannot create DDS topic " + name);
   topics_[name] = topic;
   return topic;
+}
+
+void Participant::Listener::onParticipantAuthentication(
+    fdds::DomainParticipant*, rtps::ParticipantAuthenticationInfo&& info) {
+  if (info.status == rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
+    ++authorized;
+  } else {
+    ++unauthorized;
+  }
 }
 
 void check_role(const Participant& participant, const TopicSpec& spec, bool publish) {

@@ -37,6 +37,8 @@ class ConfigMap {
             std::filesystem::path base_dir);
 
   bool has(const std::string& key) const;
+  /// The key is present and its value is a mapping.
+  bool has_mapping(const std::string& key) const;
 
   /// Reads key into value if present (value keeps its default otherwise). Supported: bool, int,
   /// double, std::string, std::vector<std::string>, std::vector<double>. Throws io::InputError
@@ -98,7 +100,8 @@ struct CommonConfig {
 };
 
 /// Reads `name`, `log_level` and the `network` mapping (domain, mode, interfaces, initial_peers,
-/// discovery_server, shm) and validates them. name defaults to default_name.
+/// discovery_server(s), shm, security) and validates them. name defaults to default_name; the
+/// security identity defaults to the name.
 void read_common(ConfigMap& config, CommonConfig& out, const std::string& default_name);
 
 }  // namespace coteach::app

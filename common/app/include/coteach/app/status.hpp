@@ -15,7 +15,9 @@ class StatusReporter {
  public:
   StatusReporter(dds::Participant& participant, std::string service_name);
 
-  /// Counters and the last error are the service's; the host and pid are filled in here.
+  /// Counters and the last error are the service's; the host, pid, security mode and, with
+  /// security on, the participant's authentication counters (`authenticated_participants`,
+  /// `refused_participants`) are filled in here.
   void publish(msg::ServiceState state, std::uint64_t policy_version,
                const std::map<std::string, std::uint64_t>& counters,
                const std::string& last_error);
@@ -23,6 +25,7 @@ class StatusReporter {
   void flush(std::chrono::milliseconds timeout) { writer_.wait_for_acknowledgments(timeout); }
 
  private:
+  const dds::Participant& participant_;
   std::string name_;
   std::string host_;
   dds::Writer<msg::ServiceStatusPubSubType> writer_;

@@ -1,7 +1,10 @@
 #pragma once
 // The one participant factory of the project. Every participant (services, tests, benches) is
 // created here, so the transport and discovery settings cannot differ between processes.
+#include <atomic>
+#include <cstdint>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -53,13 +56,28 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   const NetworkConfig& config() const { return config_; }
   const std::optional<Role>& role() const { return role_; }
+  /// With DDS security: remote participants that failed authentication (no or a foreign
+  /// certificate, a bad handshake), and those that passed, as the middleware reports them.
+  std::uint64_t unauthorized_participants() const { return listener_.unauthorized.load(); }
+  std::uint64_t authorized_participants() const { return listener_.authorized.load(); }
 
  private:
   eprosima::fastdds::dds::Topic* find_or_create_topic(const std::string& name,
                                                       eprosima::fastdds::dds::TypeSupport type);
 
+  // Authentication events only (mask none): a listener with the default mask would swallow the
+  // readers' callbacks.
+  struct Listener : eprosima::fastdds::dds::DomainParticipantListener {
+    void onParticipantAuthentication(
+        eprosima::fastdds::dds::DomainParticipant* participant,
+        eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
+    std::atomic<std::uint64_t> unauthorized{0};
+    std::atomic<std::uint64_t> authorized{0};
+  };
+
   NetworkConfig config_;
   std::optional<Role> role_;
+  Listener listener_;  // outlives participant_ (deleted in the destructor's body)
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

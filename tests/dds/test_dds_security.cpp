@@ -1,0 +1,142 @@
+// DDS Security on loopback: a site made by `coteach security init` / `issue`, participants
+// from the project's factory. What the site's governance and the table-made permissions must
+// do: authorised services talk, and neither a participant without credentials, nor one of
+// another site, nor an identity without publish rights can put a policy in front of a novice.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <unistd.h>
+
+#include "coteach/dds/endpoints.hpp"
+#include "coteach/dds/participant.hpp"
+#include "coteach/dds/topics.hpp"
+#include "test_dds_util.hpp"
+
+namespace coteach::dds {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+fs::path g_root;
+
+void run(const std::string& command) {
+  ASSERT_EQ(std::system((command + " > /dev/null").c_str()), 0) << command;
+}
+
+class DdsSecurity : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    g_root = fs::temp_directory_path() / ("coteach-security-test-" + std::to_string(getpid()));
+    fs::remove_all(g_root);
+    const std::string cli = COTEACH_CLI_EXE;
+    for (const char* site : {"site", "other"}) {
+      const fs::path dir = g_root / site;
+      run(cli + " security init --out " + dir.string());
+      for (const char* id : {"trainer", "policy_server", "display"}) {
+        run(cli + " security issue " + id + " --dir " + dir.string());
+      }
+    }
+  }
+  static void TearDownTestSuite() { fs::remove_all(g_root); }
+  void SetUp() override { test::clear_dds_environment(); }
+
+  static NetworkConfig secured(int domain, const std::string& identity,
+                               const std::string& site = "site") {
+    NetworkConfig c;
+    c.domain = domain;
+    c.security.mode = SecurityMode::kOn;
+    c.security.dir = (g_root / site).string();
+    c.security.identity = identity;
+    return c;
+  }
+  static NetworkConfig open_config(int domain) {
+    NetworkConfig c;
+    c.domain = domain;
+    return c;
+  }
+};
+
+msg::PolicyModel model(std::uint64_t version, const std::string& text) {
+  msg::PolicyModel m;
+  m.robot_name("excavator");
+  m.version(version);
+  m.producer("trainer");
+  m.text(text);
+  return m;
+}
+
+TEST_F(DdsSecurity, AuthorisedTrainerDeliversThePolicy) {
+  Participant server(secured(test::kDomainSecurity, "policy_server"), "policy_server",
+                     Role::kPolicyServer);
+  Reader<msg::PolicyModelPubSubType> in(server, topics::kPolicyModel, 4);
+  Participant trainer(secured(test::kDomainSecurity, "trainer"), "trainer", Role::kTrainer);
+  Writer<msg::PolicyModelPubSubType> out(trainer, topics::kPolicyModel);
+  ASSERT_TRUE(out.wait_for_matched(1, 10s)) << "authenticated pair never matched";
+  ASSERT_EQ(out.write(model(1, "policy text")), ReturnCode_t::RETCODE_OK);
+  const auto got = in.take(10s);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->version(), 1u);
+  EXPECT_EQ(got->text(), "policy text");
+  EXPECT_GE(server.authorized_participants(), 1u);
+  EXPECT_EQ(server.unauthorized_participants(), 0u);
+}
+
+TEST_F(DdsSecurity, ParticipantWithoutCredentialsIsRefusedAndCounted) {
+  Participant server(secured(test::kDomainSecurity + 1, "policy_server"), "policy_server",
+                     Role::kPolicyServer);
+  Reader<msg::PolicyModelPubSubType> in(server, topics::kPolicyModel, 4);
+  Participant intruder(open_config(test::kDomainSecurity + 1), "intruder");
+  Writer<msg::PolicyModelPubSubType> out(intruder, topics::kPolicyModel);
+  // Fast DDS reports a failed handshake within a few discovery rounds.
+  for (int i = 0; i < 100 && server.unauthorized_participants() == 0; ++i) {
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_GE(server.unauthorized_participants(), 1u);
+  for (std::uint64_t i = 0; i < 20; ++i) out.write(model(999, "intruder's policy"));
+  EXPECT_FALSE(in.take(2s).has_value()) << "an unauthenticated policy was delivered";
+  EXPECT_EQ(out.matched(), 0);
+}
+
+TEST_F(DdsSecurity, ParticipantOfAnotherSiteIsRefused) {
+  Participant server(secured(test::kDomainSecurity + 2, "policy_server"), "policy_server",
+                     Role::kPolicyServer);
+  Reader<msg::PolicyModelPubSubType> in(server, topics::kPolicyModel, 4);
+  // A valid trainer identity, of another site's CA.
+  Participant foreign(secured(test::kDomainSecurity + 2, "trainer", "other"), "trainer",
+                      Role::kTrainer);
+  Writer<msg::PolicyModelPubSubType> out(foreign, topics::kPolicyModel);
+  // Its certificate fails validation before a handshake, which Fast DDS 2.9 does not report
+  // to the listener: the refusal shows as never matching (an authorised pair matches in
+  // well under a second, AuthorisedTrainerDeliversThePolicy).
+  EXPECT_FALSE(out.wait_for_matched(1, 3s));
+  for (std::uint64_t i = 0; i < 20; ++i) out.write(model(999, "foreign policy"));
+  EXPECT_FALSE(in.take(2s).has_value()) << "another site's policy was delivered";
+  EXPECT_EQ(server.authorized_participants(), 0u);
+}
+
+TEST_F(DdsSecurity, DisplayIdentityMayNotPublishPoliciesOrInstructions) {
+  // No role on the participant, so only the signed permissions stand in the way.
+  Participant display(secured(test::kDomainSecurity + 3, "display"), "display");
+  EXPECT_THROW(Writer<msg::PolicyModelPubSubType>(display, topics::kPolicyModel),
+               std::runtime_error);
+  EXPECT_THROW(Writer<msg::InstructionPubSubType>(display, topics::kInstruction),
+               std::runtime_error);
+  EXPECT_NO_THROW(Reader<msg::InstructionPubSubType>(display, topics::kInstruction, 4));
+}
+
+TEST_F(DdsSecurity, MissingIdentityFilesAreNamed) {
+  try {
+    Participant p(secured(test::kDomainSecurity + 3, "nobody"), "nobody");
+    FAIL() << "a participant without its identity files was created";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("nobody/cert.pem"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace coteach::dds

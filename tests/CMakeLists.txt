@@ -29,6 +29,10 @@ foreach(script IN LISTS cli_tests)
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:coteach> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${name} PROPERTIES LABELS cli TIMEOUT 300 SKIP_RETURN_CODE 77)
 endforeach()
+# The site tests' peer: an intruder, or a trainer's identity handing over a policy.
+add_executable(coteach-site-peer ${CMAKE_CURRENT_SOURCE_DIR}/site/site_peer.cpp)
+target_link_libraries(coteach-site-peer PRIVATE coteach_app coteach_wire CLI11::CLI11
+  nlohmann_json::nlohmann_json)
 # Site tests (tests/site): hosts as network namespaces inside a private world namespace, every
 # service in site mode; root only (skipped otherwise, exit 77). docs/deployment.md, "Site tests".
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

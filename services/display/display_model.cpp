@@ -160,6 +160,7 @@ std::vector<std::string> DisplayModel::update(const msg::ServiceStatus& s) {
   if (kept.counters().size() > kMaxCounters) kept.counters().resize(kMaxCounters);
   kept.host(cut(s.host()));
   kept.last_error(io::excerpt(s.last_error(), 512));
+  kept.security(cut(s.security()));
   if (it == services_.end() || it->second.state() != kept.state() ||
       it->second.last_error() != kept.last_error()) {
     lines.push_back("service '" + cut(s.name()) + "' on " + kept.host() + ": " +
@@ -198,6 +199,7 @@ nlohmann::ordered_json DisplayModel::to_json() const {
                            {"state", to_string(s.state())},
                            {"policy_version", s.policy_version()},
                            {"last_error", s.last_error()},
+                           {"security", s.security()},
                            {"counters", c}};
   }
   return j;

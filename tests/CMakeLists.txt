@@ -45,6 +45,13 @@ foreach(script IN LISTS site_tests)
   set_tests_properties(site.${name} PROPERTIES LABELS site TIMEOUT 300 SKIP_RETURN_CODE 77
     ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 endforeach()
+# The site bench (bench/bench_site.py), a short run: it must measure every figure it reports
+# (targets are the full bench's, docs/performance.md "Site", not asserted here).
+add_test(NAME site.bench_smoke COMMAND ${Python3_EXECUTABLE}
+         ${PROJECT_SOURCE_DIR}/bench/bench_site.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+         --samples 200 --swaps 2)
+set_tests_properties(site.bench_smoke PROPERTIES LABELS site TIMEOUT 300 SKIP_RETURN_CODE 77
+  ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 # Hostile-input corpus (tests/hostile/run_hostile.py): every kind of bad input, generated at run
 # time, against the real binaries under a wall-clock and a memory bound.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -279,13 +279,14 @@ int SecurityCommand::check() const {
   for (const fs::path& id : identities) {
     const std::string cert = (id / "cert.pem").string();
     std::string state = "ok";
-    if (run_program({"openssl", "verify", "-CAfile", (dir / "identity_ca.pem").string(), cert},
-                    dir, "openssl").exit_code != 0) {
-      state = "certificate NOT issued by this site's identity CA (or expired)";
-    } else if (run_program({"openssl", "x509", "-checkend", "0", "-noout", "-in", cert}, dir,
-                           "openssl").exit_code != 0) {
+    if (run_program({"openssl", "x509", "-checkend", "0", "-noout", "-in", cert}, dir,
+                    "openssl").exit_code != 0) {
       state = "EXPIRED: renew with `coteach security issue " + id.filename().string() +
               " --renew --dir " + dir.string() + "`";
+    } else if (run_program({"openssl", "verify", "-CAfile", (dir / "identity_ca.pem").string(),
+                            cert},
+                           dir, "openssl").exit_code != 0) {
+      state = "certificate NOT issued by this site's identity CA";
     } else if (!verify_signed(id / "permissions.p7s")) {
       state = "permissions NOT signed by this site's permissions CA";
     } else if (run_program({"openssl", "x509", "-checkend", std::to_string(kWarnDays * 86400),

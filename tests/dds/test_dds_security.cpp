@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <thread>
 #include <unistd.h>
@@ -41,6 +43,28 @@ class DdsSecurity : public ::testing::Test {
         run(cli + " security issue " + id + " --dir " + dir.string());
       }
     }
+    make_expired_identity(g_root / "site", "stale");
+  }
+
+  // An identity whose certificate, signed by the site's CA, expired in 2020 (`openssl ca`
+  // takes explicit dates; `coteach security issue` never makes such a certificate).
+  static void make_expired_identity(const fs::path& site, const std::string& name) {
+    const fs::path work = g_root / "expired";
+    fs::create_directories(work / "db");
+    std::ofstream(work / "db/index.txt");
+    std::ofstream(work / "db/serial") << "01\n";
+    std::ofstream(work / "ca.cnf")
+        << "[ca]\ndefault_ca = site\n[site]\ndir = .\ndatabase = db/index.txt\n"
+           "serial = db/serial\nnew_certs_dir = db\ndefault_md = sha256\npolicy = any\n"
+           "unique_subject = no\n[any]\norganizationName = optional\ncommonName = supplied\n";
+    const std::string cli = COTEACH_CLI_EXE;
+    run(cli + " security issue " + name + " --role trainer --dir " + site.string());
+    const std::string ca = (site / "identity_ca").string();
+    run("cd " + work.string() + " && openssl req -new -key " + (site / name / "key.pem").string() +
+        " -subj '/O=coteach site/CN=" + name + "' -out t.csr 2>&1 && openssl ca -batch -config "
+        "ca.cnf -cert " + ca + ".pem -keyfile " + ca + ".key -in t.csr -out " +
+        (site / name / "cert.pem").string() +
+        " -startdate 20200101000000Z -enddate 20200102000000Z -notext 2>&1");
   }
   static void TearDownTestSuite() { fs::remove_all(g_root); }
   void SetUp() override { test::clear_dds_environment(); }
@@ -127,6 +151,26 @@ TEST_F(DdsSecurity, DisplayIdentityMayNotPublishPoliciesOrInstructions) {
   EXPECT_THROW(Writer<msg::InstructionPubSubType>(display, topics::kInstruction),
                std::runtime_error);
   EXPECT_NO_THROW(Reader<msg::InstructionPubSubType>(display, topics::kInstruction, 4));
+}
+
+TEST_F(DdsSecurity, ExpiredCertificateStopsTheParticipantAndCheckSaysSo) {
+  try {
+    Participant p(secured(test::kDomainSecurity + 3, "stale"), "stale");
+    FAIL() << "a participant with an expired certificate was created";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("coteach security check"), std::string::npos)
+        << e.what();
+  }
+  const std::string out = (g_root / "check.txt").string();
+  const int rc = std::system((std::string(COTEACH_CLI_EXE) + " security check --dir " +
+                              (g_root / "site").string() + " > " + out).c_str());
+  EXPECT_NE(rc, 0) << "check passed a site with an expired identity";
+  std::ifstream in(out);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("stale: EXPIRED: renew with `coteach security issue stale --renew"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("trainer: ok"), std::string::npos) << text;
 }
 
 TEST_F(DdsSecurity, MissingIdentityFilesAreNamed) {

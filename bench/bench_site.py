@@ -98,14 +98,8 @@ def bench(site, build, source, work, a):
         def config(name, host, body="", identity=None):
             path = os.path.join(work, f"{name}-{mode}.yaml")
             sec = (security, identity or name) if mode == "on" else None
-            if sec:
-                sitenet.service_config(path, name, site.hosts[host], DOMAIN, None, body,
-                                       security=sec, peers=peers)
-            else:
-                with open(path, "w") as f:
-                    f.write(f"name: {name}\nnetwork: {{domain: {DOMAIN}, mode: site, "
-                            f"interfaces: [{site.hosts[host]}], initial_peers: "
-                            f"[{', '.join(peers)}], security: off}}\n" + body)
+            sitenet.service_config(path, name, site.hosts[host], DOMAIN, None, body,
+                                   security=sec, peers=peers)
             return path
 
         store = os.path.join(work, f"store-{mode}")

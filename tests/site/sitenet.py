@@ -13,6 +13,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 SKIP = 77  # ctest SKIP_RETURN_CODE
@@ -122,19 +123,62 @@ class Site:
 
 
 def service_config(path, name, host_addr, domain, servers, body, security=None, peers=None):
-    """A service's configuration in site mode on its host's interface: with discovery servers
-    and `security: off`, or, given a security directory (and identity name), secured with
-    unicast discovery of `peers`."""
+    """A service's configuration in site mode on its host's interface. Discovery: the
+    discovery servers `servers`, or unicast to `peers`. Security: `(directory, identity)`, or
+    None for `security: off` (discovery servers need it)."""
+    if servers:
+        discovery = f"discovery_servers: [{', '.join(servers)}]"
+    else:
+        discovery = f"initial_peers: [{', '.join(peers)}]"
     if security is None:
-        discovery = f"discovery_servers: [{', '.join(servers)}], security: off"
+        discovery += ", security: off"
     else:
         directory, identity = security
-        discovery = (f"initial_peers: [{', '.join(peers)}], "
-                     f"security: {{dir: {directory}, identity: {identity}}}")
+        discovery += f", security: {{dir: {directory}, identity: {identity}}}"
     with open(path, "w") as f:
         f.write(f"name: {name}\nlog_level: info\n"
                 f"network: {{domain: {domain}, mode: site, interfaces: [{host_addr}], "
                 f"{discovery}}}\n" + body)
+
+
+def run_test(hosts, prefix, body):
+    """The frame of a site test: the private world, `hosts` as namespaces, a work directory,
+    body(site, build, source, work, failures) -> exit code; always tears down, prints the
+    processes' log tails when a check failed, keeps the work directory with COTEACH_SITE_KEEP."""
+    enter_world()
+    build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+    work = tempfile.mkdtemp(prefix=prefix)
+    site = Site(hosts, work)
+    failures = []
+    try:
+        return body(site, build, source, work, failures)
+    finally:
+        site.close()
+        if failures:
+            for name, _ in site.procs:
+                print(f"--- {name}.log (tail)\n" + "\n".join(site.log(name).splitlines()[-15:]))
+        if not os.environ.get("COTEACH_SITE_KEEP"):
+            shutil.rmtree(work, ignore_errors=True)
+        else:
+            print("kept " + work)
+
+
+def checker(failures):
+    """check(what, ok): prints the check and records a failure."""
+    def check(what, ok):
+        print(("ok   " if ok else "FAIL ") + what)
+        if not ok:
+            failures.append(what)
+    return check
+
+
+def finish(site, failures):
+    """The last check of every site test (nothing left the site), the summary, the exit code."""
+    leaks = site.leaks()
+    checker(failures)(f"nothing left the site (packets on the leak interfaces: {leaks})",
+                      all(v == 0 for v in leaks.values()))
+    print(f"{len(failures)} checks failed" if failures else "every check passed")
+    return 1 if failures else 0
 
 
 def read_json(path):

@@ -19,7 +19,6 @@ import os
 import shutil
 import signal
 import sys
-import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -30,26 +29,13 @@ PORTS = (11811, 11812)
 
 
 def main():
-    sitenet.enter_world()
-    build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
     ds = shutil.which("fast-discovery-server")
     if ds is None:
         print("fast-discovery-server not found (package fastdds-tools)")
         return 1
-    work = tempfile.mkdtemp(prefix="coteach-site-")
-    site = sitenet.Site(["server", "cab", "robot"], work)
-    failures = []
-    try:
-        return run(site, build, source, ds, work, failures)
-    finally:
-        site.close()
-        if failures:
-            for name, _ in site.procs:
-                print(f"--- {name}.log (tail)\n" + "\n".join(site.log(name).splitlines()[-15:]))
-        if not os.environ.get("COTEACH_SITE_KEEP"):
-            shutil.rmtree(work, ignore_errors=True)
-        else:
-            print("kept " + work)
+    return sitenet.run_test(["server", "cab", "robot"], "coteach-site-",
+                            lambda site, build, source, work, failures:
+                            run(site, build, source, ds, work, failures))
 
 
 def run(site, build, source, ds, work, failures):
@@ -91,10 +77,7 @@ def run(site, build, source, ds, work, failures):
         ok = r.get("instruction", {}).get("status") == "ok"
         return r.get("instructions", 0) if ok else 0
 
-    def check(what, ok):
-        print(("ok   " if ok else "FAIL ") + what)
-        if not ok:
-            failures.append(what)
+    check = sitenet.checker(failures)
 
     ds_procs = [discovery(0), discovery(1)]
     ps_cfg = config("policy_server", "cab", f"robot: {robot_file}\nmodel_store: {store}\n")
@@ -133,11 +116,7 @@ def run(site, build, source, ds, work, failures):
           sitenet.wait_for(lambda: answered(snap1) > mark + 25, 30.0))
     print(f"     answering again after {time.monotonic() - t2:.1f} s")
 
-    leaks = site.leaks()
-    check(f"nothing left the site (packets on the leak interfaces: {leaks})",
-          all(v == 0 for v in leaks.values()))
-    print(f"{len(failures)} checks failed" if failures else "every check passed")
-    return 1 if failures else 0
+    return sitenet.finish(site, failures)
 
 
 if __name__ == "__main__":

@@ -26,7 +26,6 @@ import os
 import shutil
 import socket
 import sys
-import tempfile
 import threading
 import time
 
@@ -66,22 +65,7 @@ class Capture:
 
 
 def main():
-    sitenet.enter_world()
-    build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-    work = tempfile.mkdtemp(prefix="coteach-site-security-")
-    site = sitenet.Site(["server", "cab", "robot", "intruder"], work)
-    failures = []
-    try:
-        return run(site, build, source, work, failures)
-    finally:
-        site.close()
-        if failures:
-            for name, _ in site.procs:
-                print(f"--- {name}.log (tail)\n" + "\n".join(site.log(name).splitlines()[-15:]))
-        if not os.environ.get("COTEACH_SITE_KEEP"):
-            shutil.rmtree(work, ignore_errors=True)
-        else:
-            print("kept " + work)
+    return sitenet.run_test(["server", "cab", "robot", "intruder"], "coteach-site-security-", run)
 
 
 def last_json_line(path):
@@ -108,10 +92,7 @@ def run(site, build, source, work, failures):
         ("sim", "sim_node", "sim"))}
     peers = list(site.hosts.values())
 
-    def check(what, ok):
-        print(("ok   " if ok else "FAIL ") + what)
-        if not ok:
-            failures.append(what)
+    check = sitenet.checker(failures)
 
     # The site's PKI, by the real command.
     security = os.path.join(work, "security")
@@ -136,14 +117,8 @@ def run(site, build, source, work, failures):
     def config(name, host, body, identity=None, secured=True):
         path = os.path.join(work, name + ".yaml")
         sec = (security, identity or name) if secured else None
-        if secured:
-            sitenet.service_config(path, name, site.hosts[host], DOMAIN, None, body,
-                                   security=sec, peers=peers)
-        else:
-            with open(path, "w") as f:
-                f.write(f"name: {name}\nnetwork: {{domain: {DOMAIN}, mode: site, interfaces: "
-                        f"[{site.hosts[host]}], initial_peers: [{', '.join(peers)}], "
-                        f"security: off}}\n" + body)
+        sitenet.service_config(path, name, site.hosts[host], DOMAIN, None, body,
+                               security=sec, peers=peers)
         return path
 
     snap = os.path.join(work, "display.json")
@@ -251,11 +226,7 @@ def run(site, build, source, work, failures):
           b"states_sent" in wire)
     check(f"status reports security {view()['security']}", view()["security"] == "on")
 
-    leaks = site.leaks()
-    check(f"nothing left the site (packets on the leak interfaces: {leaks})",
-          all(v == 0 for v in leaks.values()))
-    print(f"{len(failures)} checks failed" if failures else "every check passed")
-    return 1 if failures else 0
+    return sitenet.finish(site, failures)
 
 
 if __name__ == "__main__":

@@ -52,6 +52,12 @@ add_test(NAME site.bench_smoke COMMAND ${Python3_EXECUTABLE}
          --samples 200 --swaps 2)
 set_tests_properties(site.bench_smoke PROPERTIES LABELS site TIMEOUT 300 SKIP_RETURN_CODE 77
   ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
+# The site demo (deploy/site-demo.sh without its build step): training on server, serving in
+# the cab, a guided novice on the robot, an intruder refused; its own checks decide.
+add_test(NAME site.demo COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/deploy/site_demo.py
+         ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(site.demo PROPERTIES LABELS site TIMEOUT 300 SKIP_RETURN_CODE 77
+  ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 # Hostile-input corpus (tests/hostile/run_hostile.py): every kind of bad input, generated at run
 # time, against the real binaries under a wall-clock and a memory bound.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

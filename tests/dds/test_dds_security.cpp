@@ -141,6 +141,14 @@ TEST_F(DdsSecurity, ParticipantOfAnotherSiteIsRefused) {
   for (std::uint64_t i = 0; i < 20; ++i) out.write(model(999, "foreign policy"));
   EXPECT_FALSE(in.take(2s).has_value()) << "another site's policy was delivered";
   EXPECT_EQ(server.authorized_participants(), 0u);
+  // Control: this site's trainer, started now, matches and delivers within the same window.
+  Participant ours(secured(test::kDomainSecurity + 2, "trainer"), "trainer", Role::kTrainer);
+  Writer<msg::PolicyModelPubSubType> good(ours, topics::kPolicyModel);
+  ASSERT_TRUE(good.wait_for_matched(1, 3s));
+  ASSERT_EQ(good.write(model(1, "site policy")), ReturnCode_t::RETCODE_OK);
+  const auto got = in.take(5s);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->text(), "site policy");
 }
 
 TEST_F(DdsSecurity, DisplayIdentityMayNotPublishPoliciesOrInstructions) {

@@ -118,6 +118,9 @@ void hand_over(const Options& o, dds::Participant& participant, nlohmann::json& 
   auto policy = writer_or_refusal(out, "policy_writer", participant, dds::topics::kPolicyModel);
   if (!policy) return;
   out["matched"] = policy->wait_for_matched(1, 30s);
+  // A running trainer is long connected: let the reader's side of the match (and, secured,
+  // the exchange of crypto tokens) complete, or the first sample waits for a repair.
+  std::this_thread::sleep_for(2s);
   const auto message =
       wire::policy_message(o.robot_name, o.version, read_text(o.policy_file), "trainer", 0.0);
   out["written_at"] = app::wall_time();  // [s] Unix time, just before the write

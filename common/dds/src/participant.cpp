@@ -66,6 +66,12 @@ fdds::DomainParticipantQos participant_qos(const NetworkConfig& config, const st
     builtin.initialPeersList.push_back(udp_locator("127.0.0.1", 0));
   } else {
     udp->interfaceWhiteList = config.interfaces;
+    // Datagrams of at most 8 KiB (6 IP fragments) instead of Fast DDS's 64 KiB (45): a link of
+    // 1 Mbit/s with a queue shorter than a 64 KiB datagram (tbf, 400 ms) drops its tail every
+    // time, so a large sample (a policy model) is retransmitted forever and never arrives; and on
+    // a lossy link one lost IP fragment loses the whole datagram. 8 KiB still carries a secured
+    // participant's handshake (certificate and permissions, about 4 KB) in one datagram.
+    udp->maxMessageSize = 8192;
     for (const auto& peer : config.initial_peers) {
       builtin.initialPeersList.push_back(udp_locator(peer, 0));
     }

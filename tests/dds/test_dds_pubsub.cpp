@@ -188,6 +188,30 @@ TEST_F(DdsPubSub, ParticipantQosIsLoopbackOnlyByDefault) {
   EXPECT_TRUE(udp_whitelisted);
 }
 
+// A site's slow links: a policy model in 64 KiB datagrams never crossed a 1 Mbit/s link with a
+// 400 ms queue (site.faults); loopback keeps Fast DDS's default.
+TEST_F(DdsPubSub, SiteModeSendsDatagramsOfAtMost8KiB) {
+  auto udp_of = [](const auto& q) {
+    for (const auto& t : q.transport().user_transports) {
+      if (auto u =
+              std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t)) {
+        return u;
+      }
+    }
+    return std::shared_ptr<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  };
+  NetworkConfig site;
+  site.mode = NetworkMode::kSite;
+  site.interfaces = {"10.0.0.5"};
+  site.security.mode = SecurityMode::kOff;
+  const auto s = udp_of(participant_qos(site, "x"));
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->maxMessageSize, 8192u);
+  const auto l = udp_of(participant_qos(NetworkConfig{}, "x"));
+  ASSERT_TRUE(l);
+  EXPECT_EQ(l->maxMessageSize, eprosima::fastdds::rtps::UDPv4TransportDescriptor().maxMessageSize);
+}
+
 TEST_F(DdsPubSub, ARoleGetsOnlyTheEndpointsOfTheTopicTable) {
   // The display's participant may read instructions but not publish a policy or instructions:
   // what a secured site's permissions would refuse fails at start-up on loopback too.

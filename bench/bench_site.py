@@ -40,6 +40,7 @@ def main():
     ap.add_argument("--rate", type=float, default=50.0)
     ap.add_argument("--swaps", type=int, default=5)
     ap.add_argument("--json")
+    ap.add_argument("--keep", action="store_true", help="keep the work directory (logs)")
     a = ap.parse_args()
     build, source = os.path.abspath(a.build), os.path.abspath(a.source)
     work = tempfile.mkdtemp(prefix="coteach-bench-site-")
@@ -48,7 +49,10 @@ def main():
         results = bench(site, build, source, work, a)
     finally:
         site.close()
-        shutil.rmtree(work, ignore_errors=True)
+        if a.keep:
+            print("kept " + work)
+        else:
+            shutil.rmtree(work, ignore_errors=True)
     print(f"{'security':9} {'answered':>9} {'p50 [us]':>9} {'p99 [us]':>9} {'max [us]':>9} "
           f"{'hot swap p50 / max [ms]':>24}")
     for mode in ("off", "on"):

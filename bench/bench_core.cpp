@@ -10,6 +10,7 @@
 #include "coteach/core/policy.hpp"
 #include "coteach/core/segmentation.hpp"
 #include "coteach/io/demo_csv.hpp"
+#include "coteach/io/policy_yaml.hpp"
 #include "coteach/sim/excavator_sim.hpp"
 #include "coteach/sim/scripted_expert.hpp"
 
@@ -145,6 +146,24 @@ void BM_InferenceQuery(benchmark::State& state) {
   state.counters["primitives"] = static_cast<double>(policy.primitive_count());
 }
 BENCHMARK(BM_InferenceQuery)->Unit(benchmark::kNanosecond);
+
+// Parsing and validating a policy as the policy server does on a hot swap (io::parse_policy:
+// schema, shapes, numbers, probabilities, content hash; the robot check needs a robot hash,
+// which this in-memory policy has not), on the text of the default policy trained from 23,341
+// samples.
+void BM_ParsePolicy(benchmark::State& state) {
+  static const std::string text = [] {
+    InstructionPolicy policy = train_policy(robot(), demos_with(23341), PolicyParams{});
+    policy.robot_hash = std::string(64, 'a');  // as a file-trained policy carries it
+    return io::policy_to_yaml(policy);
+  }();
+  for (auto _ : state) {
+    InstructionPolicy p = io::parse_policy(text, "policy", nullptr);
+    benchmark::DoNotOptimize(p);
+  }
+  state.counters["bytes"] = static_cast<double>(text.size());
+}
+BENCHMARK(BM_ParsePolicy)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -106,6 +106,8 @@ void PolicyServerNode::tick() {
                     io::excerpt(m->robot_name(), 64));
       continue;
     }
+    spdlog::debug("policy version {} from dds:{} received ({} bytes), validating", m->version(),
+                  io::excerpt(m->producer(), 64), m->text().size());
     validator_->offer({m->version(), std::move(m->text()), "dds:" + m->producer(),
                        m->content_hash()});
   }

@@ -168,7 +168,7 @@ int main(int argc, char** argv) {
   cli::RehearseCommand rehearse(app);
   cli::SecurityCommand security(app);
   CLI::App* c_topics = app.add_subcommand(
-      "topics", "print the topic table (names, types, QoS, who publishes and subscribes) as Markdown");
+      "topics", "print the topic table (names, types, QoS, publishers, subscribers) as Markdown");
 
   // Every command-line error is bad input (exit 2); --help and --version exit 0.
   try {

@@ -45,7 +45,9 @@ std::string utc_time(int days) {
 
 std::string read_small_file(const fs::path& path) {
   std::ifstream in(path);
-  if (!in) throw io::InputError(path.string(), 0, "", "cannot be read (made by `coteach security init`)");
+  if (!in) {
+    throw io::InputError(path.string(), 0, "", "cannot be read (made by `coteach security init`)");
+  }
   std::string line;
   std::getline(in, line);
   return line;
@@ -124,7 +126,8 @@ std::optional<dds::Role> identity_role(const std::string& name, const std::strin
 SecurityCommand::SecurityCommand(CLI::App& app) {
   cmd_ = app.add_subcommand("security", "site PKI and DDS Security documents (docs/deployment.md)");
   cmd_->require_subcommand(1);
-  init_ = cmd_->add_subcommand("init", "create the site's identity and permissions CAs and its governance");
+  init_ = cmd_->add_subcommand("init",
+                               "create the site's identity and permissions CAs and its governance");
   init_->add_option("--out", dir_, "new security directory (must not exist or be empty)")
       ->required()
       ->check(non_empty());
@@ -146,7 +149,7 @@ SecurityCommand::SecurityCommand(CLI::App& app) {
   issue_->add_flag("--renew", renew_,
                    "replace an existing identity (the old one is kept as NAME.replaced-TIME)");
   check_ = cmd_->add_subcommand(
-      "check", "verify every identity against the site's CAs and report expiry (exit 1 on a problem)");
+      "check", "verify every identity against the site's CAs and its expiry (exit 1 on a problem)");
   check_->add_option("--dir", dir_, "the site's security directory")
       ->required()
       ->check(CLI::ExistingDirectory);

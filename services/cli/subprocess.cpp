@@ -20,7 +20,9 @@ ProgramResult run_program(const std::vector<std::string>& argv, const std::files
   // The program's output goes to an unlinked temporary file (no pipe to drain while waiting).
   char name[] = "/tmp/coteach-program-XXXXXX";
   const int out_fd = mkstemp(name);
-  if (out_fd < 0) throw std::runtime_error(std::string("cannot make a temporary file: ") + std::strerror(errno));
+  if (out_fd < 0) {
+    throw std::runtime_error(std::string("cannot make a temporary file: ") + std::strerror(errno));
+  }
   unlink(name);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);

@@ -23,7 +23,7 @@ enum class SecurityMode {
 /// write (docs/deployment.md).
 struct SecurityConfig {
   SecurityMode mode = SecurityMode::kUnset;
-  std::string dir;       ///< the site's security directory (identity and permissions CAs, governance)
+  std::string dir;       ///< the site's security directory (CAs, governance)
   std::string identity;  ///< subdirectory of dir with cert.pem, key.pem, permissions.p7s
 };
 

@@ -45,6 +45,9 @@ foreach(script IN LISTS site_tests)
   set_tests_properties(site.${name} PROPERTIES LABELS site TIMEOUT 300 SKIP_RETURN_CODE 77
     ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 endforeach()
+# The fault rows time recovery on 2 vCPUs: alone, not beside another test's processes (under a
+# concurrent build its 1 Mbit/s row once took over 60 s; docs/deployment.md, "Site fault tests").
+set_tests_properties(site.faults PROPERTIES RUN_SERIAL TRUE)
 # The site bench (bench/bench_site.py), a short run: it must measure every figure it reports
 # (targets are the full bench's, docs/performance.md "Site", not asserted here).
 add_test(NAME site.bench_smoke COMMAND ${Python3_EXECUTABLE}

@@ -26,6 +26,7 @@ sessions: 1                    # novice: sessions, then exit 0; 0 = until stoppe
 # summary_file: /var/lib/coteach/novice.yaml  # novice: totals, rewritten after every session
 start_delay_ms: 500            # [ms] after each task configuration, before its samples
 wait_for_readers: 1            # wait for this many live-state readers before the first sample
-wait_for_readers_ms: 10000     # [ms] bound of that wait
+wait_for_readers_ms: 10000     # [ms] bound of that wait (and, with publish_demos, of the wait
+                               # for a recorder on the demo stream, which is always made)
 state_deadline_ms: 200         # [ms] offered DEADLINE (readers must request >= this)
 status_period_ms: 1000

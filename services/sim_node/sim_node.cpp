@@ -114,17 +114,29 @@ void SimNode::tick() {
 }
 
 bool SimNode::readers_ready() {
+  // A recording is volatile: samples written before a recorder (ingest) matched are lost, and
+  // the whole demo with them. So with publish_demos the simulator always waits for one.
+  const bool wait_live = config_.wait_for_readers > 0;
   auto matched = [&] {
-    return state_out_->matched() >= config_.wait_for_readers && task_out_->matched() >= 1 &&
+    return (!wait_live ||
+            (state_out_->matched() >= config_.wait_for_readers && task_out_->matched() >= 1)) &&
            (!demo_out_ || demo_out_->matched() >= 1);
   };
-  if (!readers_ok_ && config_.wait_for_readers > 0 && !matched()) {
+  if (!readers_ok_ && (wait_live || demo_out_) && !matched()) {
     if (dds::Clock::now() < readers_until_) {  // in slices, so that a stop request is honoured
-      state_out_->wait_for_matched(config_.wait_for_readers, 100ms);
+      if (wait_live) {
+        state_out_->wait_for_matched(config_.wait_for_readers, 100ms);
+      } else {
+        demo_out_->wait_for_matched(1, 100ms);
+      }
       if (!matched()) {
         loop_->wake_within(0ms);
         return false;
       }
+    } else if (demo_out_ && demo_out_->matched() == 0) {
+      spdlog::warn("no recorder (ingest) on the demo stream after {} ms: the demos recorded "
+                   "before one joins are lost",
+                   config_.wait_for_readers_ms);
     } else {
       spdlog::warn("only {} live-state readers after {} ms; starting anyway",
                    state_out_->matched(), config_.wait_for_readers_ms);

@@ -65,10 +65,11 @@ struct SimNodeConfig {
   std::filesystem::path study;        ///< study config (plant and novice ranges); empty = defaults
   std::filesystem::path summary_file; ///< written atomically after every session; empty = none
   /// Before the first sample, wait until this many readers of the live state (and one of the
-  /// task configuration, and of the demo stream when publishing demos) have matched:
-  /// best-effort samples sent before matching are lost.
+  /// task configuration) have matched: best-effort samples sent before matching are lost.
+  /// With publish_demos, the first sample always waits for a reader of the demo stream (a
+  /// recorder), whatever this says: a demo begun before it matched would be lost whole.
   int wait_for_readers = 0;
-  int wait_for_readers_ms = 10000;    ///< [ms] bound of that wait
+  int wait_for_readers_ms = 10000;    ///< [ms] bound of either wait, then it starts anyway
   int state_deadline_ms = 200;        ///< [ms] offered DEADLINE of the live state
   int status_period_ms = 1000;        ///< [ms]
 };

@@ -104,11 +104,11 @@ TEST_F(PipelineTest, TrainsWhatOfflineTrainingGivesAndRecordsNewDemos) {
       << log_of("ps");
 
   // A robot records one more demonstration: ingest stores it (nothing lost), announces revision
-  // 2, and the trainer's version 2 equals offline training on the grown dataset.
+  // 2, and the trainer's version 2 equals offline training on the grown dataset. No
+  // wait_for_readers: a simulator that records waits for its recorder by itself.
   auto& sim = launch(kSimExe,
                      write_config("sim", robot_line + "seed: 9\ndemos: 1\ncycles: 1\n"
-                                                      "speed: 20\npublish_demos: true\n"
-                                                      "wait_for_readers: 1\n"),
+                                                      "speed: 20\npublish_demos: true\n"),
                      "sim");
   got = wait_store(2, 90s);
   ASSERT_EQ(got.size(), 2u) << logs() << log_of("sim");

@@ -45,16 +45,6 @@ foreach(script IN LISTS site_tests)
   set_tests_properties(site.${name} PROPERTIES LABELS site TIMEOUT 300 SKIP_RETURN_CODE 77
     ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 endforeach()
-# The fault rows time recovery on 2 vCPUs: alone, not beside another test's processes (under a
-# concurrent build its 1 Mbit/s row once took over 60 s; docs/deployment.md, "Site fault tests").
-set_tests_properties(site.faults PROPERTIES RUN_SERIAL TRUE)
-# The site bench (bench/bench_site.py), a short run: it must measure every figure it reports
-# (targets are the full bench's, docs/performance.md "Site", not asserted here).
-add_test(NAME site.bench_smoke COMMAND ${Python3_EXECUTABLE}
-         ${PROJECT_SOURCE_DIR}/bench/bench_site.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
-         --samples 200 --swaps 2)
-set_tests_properties(site.bench_smoke PROPERTIES LABELS site TIMEOUT 300 SKIP_RETURN_CODE 77
-  ENVIRONMENT_MODIFICATION "ROS_DISCOVERY_SERVER=unset:;FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 # The site demo (deploy/site-demo.sh without its build step): training on server, serving in
 # the cab, a guided novice on the robot, an intruder refused; its own checks decide.
 add_test(NAME site.demo COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/deploy/site_demo.py

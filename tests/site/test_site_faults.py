@@ -11,7 +11,8 @@ on both ends of the server's link. Each check waits (bounded) on evidence and pr
 figure it measured; recovery times count from the moment the fault is removed.
 
 1. robot <-> cab cut 10 s: the cab's display (its /healthz, polled inside the cab) shows stale
-   within 3 sample periods of the first missing sample, and live again <= 1 s after the link is
+   within 3 sample periods of the first missing sample (the last instruction that arrived is
+   at most 4 periods old), and live again <= 1 s after the link is
    back;
 2. server <-> cab cut 30 s (the server's port down): the cab keeps answering the robot (the
    display's record: live states answered), the trainer trains a new dataset revision into
@@ -281,11 +282,13 @@ def run(site, build, source, work, failures):
     if check("robot link cut: the display shows stale", seen is not None):
         _, frame_t, age = seen
         delay = frame_t - t_down
-        # The first sample that no longer arrives was due at most one period after the cut;
-        # 3 sample periods after that the page must say stale.
-        check(f"stale {delay * 1000:.0f} ms after the cut (instruction age then "
-              f"{(age or 0) * 1000:.0f} ms; bound {4 * PERIOD * 1000:.0f} ms = 3 sample periods "
-              "after the first missing sample)", delay <= 4 * PERIOD)
+        # The first sample that no longer arrives is due one period after the last one that
+        # did (which may still arrive just after the cut, in flight); 3 sample periods after
+        # that the page must say stale: the instruction's age at the stale frame <= 4 periods.
+        check(f"stale {delay * 1000:.0f} ms after the cut, the last instruction then "
+              f"{(age or 0) * 1000:.0f} ms old (bound {4 * PERIOD * 1000:.0f} ms = 3 sample "
+              "periods after the first missing sample)",
+              age is not None and age <= 4 * PERIOD)
     time.sleep(max(0.0, t_down + 10.0 - time.monotonic()))
     t_up = time.monotonic()
     sitenet.sh("ip", "link", "set", port["robot"], "up")

@@ -20,10 +20,12 @@ std::vector<Role> every_role() {
           R::kPolicyServer, R::kDisplay, R::kOperator};
 }
 
-std::vector<TopicSpec> make_table() {
-  using P = Protection;
-  using Q = Recipe;
-  using T = TopicId;
+using P = Protection;
+using Q = Recipe;
+using T = TopicId;
+
+// The robot's recordings and the datasets made of them (TopicId order).
+std::vector<TopicSpec> recording_and_dataset_topics() {
   return {
       {T::kLiveState,
        "rt/coteach/state/live",
@@ -83,6 +85,12 @@ std::vector<TopicSpec> make_table() {
        {R::kIngest},
        "when demos of the current revision are missing for `request_period_ms` "
        "(1 s)"},
+  };
+}
+
+// The task configuration and the training pipeline's results.
+std::vector<TopicSpec> task_and_training_topics() {
+  return {
       {T::kTaskConfig,
        "rt/coteach/task_config",
        "TaskConfig",
@@ -117,6 +125,12 @@ std::vector<TopicSpec> make_table() {
        {R::kTrainer},
        "per dataset revision (one instance per demo: late joiners get every "
        "demo)"},
+  };
+}
+
+// Policies, instructions, sticks and status: what reaches the operator.
+std::vector<TopicSpec> serving_topics() {
+  return {
       {T::kPolicyModel,
        "rt/coteach/policy/model",
        "PolicyModel",
@@ -173,6 +187,14 @@ std::vector<TopicSpec> make_table() {
        {R::kDisplay, R::kOperator},
        "`status_period_ms` (1 s) and on a change of policy version or error"},
   };
+}
+
+std::vector<TopicSpec> make_table() {
+  std::vector<TopicSpec> table = recording_and_dataset_topics();
+  for (auto group : {task_and_training_topics(), serving_topics()}) {
+    table.insert(table.end(), group.begin(), group.end());
+  }
+  return table;
 }
 
 bool contains(const std::vector<Role> &roles, Role role) {

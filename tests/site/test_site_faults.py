@@ -33,7 +33,6 @@ import os
 import shutil
 import signal
 import sys
-import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -69,22 +68,7 @@ with open(out, "a", buffering=1) as f:
 
 
 def main():
-    sitenet.enter_world()
-    build, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-    work = tempfile.mkdtemp(prefix="coteach-faults-")
-    site = sitenet.Site(["server", "cab", "robot"], work)
-    failures = []
-    try:
-        return run(site, build, source, work, failures)
-    finally:
-        site.close()
-        if failures:
-            for name, _ in site.procs:
-                print(f"--- {name}.log (tail)\n" + "\n".join(site.log(name).splitlines()[-15:]))
-        if not os.environ.get("COTEACH_SITE_KEEP"):
-            shutil.rmtree(work, ignore_errors=True)
-        else:
-            print("kept " + work)
+    return sitenet.run_test(["server", "cab", "robot"], "coteach-faults-", run)
 
 
 class Records:

@@ -17,6 +17,10 @@ foreach(src IN LISTS unit_tests)
   else()
     target_link_libraries(${name} PRIVATE coteach_sim coteach_io coteach_core GTest::gtest_main)
   endif()
+  if(name MATCHES "^test_io_")
+    # The YAML document tree is private to coteach_io (common/io/src/yaml_doc.hpp).
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/common/io/src)
+  endif()
   target_compile_definitions(${name} PRIVATE
     COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COTEACH_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)

@@ -57,7 +57,7 @@ class ParamReader {
   void number(const Node& map, const char* key, const Range& range, double& value) const {
     if (const auto n = node(map, key)) {
       const double v = r_.number(*n);
-      if (!range.contains(v)) r_.fail(*n, "must be in " + range.text() + ", found " + n->node.Scalar());
+      if (!range.contains(v)) r_.fail(*n, "must be in " + range.text() + ", found " + n->scalar());
       value = v;
     }
   }

@@ -143,7 +143,7 @@ double read_range(const Reader& r, const Node& n, double lo, bool lo_open, doubl
     std::string range = std::string(lo_open ? "(" : "[") + format_double(lo) + ", " +
                         (std::isinf(hi) ? std::string("inf") : format_double(hi)) +
                         (hi_open ? ")" : "]");
-    r.fail(n, "must be in " + range + ", found " + n.node.Scalar());
+    r.fail(n, "must be in " + range + ", found " + n.scalar());
   }
   return v;
 }
@@ -326,7 +326,7 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
   }
   if (r.string(*schema) != kPolicySchema) {
     r.fail(*schema,
-           "unsupported schema '" + schema->node.Scalar() + "' (expected " + kPolicySchema + ")");
+           "unsupported schema '" + schema->scalar() + "' (expected " + kPolicySchema + ")");
   }
   // Then integrity, so that a damaged file is reported as damaged rather than by whatever
   // field the damage happened to hit.

@@ -1,13 +1,13 @@
 #pragma once
 // Private helpers shared by the YAML formats: strict scalar parsing with file/line/field errors,
 // and deterministic, locale-independent text for writers.
-#include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <initializer_list>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -17,6 +17,7 @@
 
 #include "coteach/io/error.hpp"
 #include "coteach/io/input_file.hpp"
+#include "yaml_doc.hpp"
 
 namespace coteach::io::detail {
 
@@ -149,11 +150,19 @@ inline std::string flow_strings(const std::vector<std::string>& items) {
 // ---------------------------------------------------------------------------------------------
 // Reading
 
-/// A node with the line to report for it and its field path ("joints[2].limits").
+/// A node with the line to report for it and its field path ("joints[2].limits"). It shares
+/// the document it points into, so a Node stays valid after the Reader that made it.
 struct Node {
-  YAML::Node node;
+  std::shared_ptr<const YamlNode> doc;
+  const YamlNode* node = nullptr;
   int line = 0;
   std::string path;
+
+  bool is_map() const { return node->kind == YamlNode::Kind::kMap; }
+  bool is_seq() const { return node->kind == YamlNode::Kind::kSequence; }
+  bool is_scalar() const { return node->kind == YamlNode::Kind::kScalar; }
+  /// A scalar's text; empty for the other kinds.
+  const std::string& scalar() const { return node->scalar; }
 };
 
 inline std::string join_path(const std::string& parent, std::string_view key) {
@@ -165,25 +174,23 @@ inline std::string index_path(const std::string& parent, std::size_t i) {
 }
 
 // A null value's mark points at whatever follows it, so nulls keep the line of their key.
-inline int node_line(const YAML::Node& node, int fallback) {
-  if (!node.IsDefined() || node.IsNull()) return fallback;
-  const int line = node.Mark().line;
-  return line >= 0 ? line + 1 : fallback;
+inline int node_line(const YamlNode& node, int fallback) {
+  if (node.kind == YamlNode::Kind::kNull || node.line <= 0) return fallback;
+  return node.line;
 }
 
-inline const char* type_name(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Null:
+inline const char* type_name(const YamlNode& node) {
+  switch (node.kind) {
+    case YamlNode::Kind::kNull:
       return "nothing";
-    case YAML::NodeType::Scalar:
+    case YamlNode::Kind::kScalar:
       return "a scalar";
-    case YAML::NodeType::Sequence:
+    case YamlNode::Kind::kSequence:
       return "a sequence";
-    case YAML::NodeType::Map:
+    case YamlNode::Kind::kMap:
       return "a mapping";
-    default:
-      return "an undefined value";
   }
+  return "an undefined value";
 }
 
 class Reader {
@@ -199,41 +206,37 @@ class Reader {
     fail(at.line, at.path, message);
   }
 
-  /// Parses one YAML document; syntax errors become InputError with their line.
+  /// Parses one YAML document; syntax errors, anchors, aliases and nesting beyond the input
+  /// limit become InputError with their line.
   Node parse(const std::string& text) const {
-    YAML::Node doc;
-    check_yaml_shape(text, source_);
-    try {
-      doc = YAML::Load(text);
-    } catch (const YAML::Exception& e) {
-      fail(e.mark.line >= 0 ? e.mark.line + 1 : 0, "", "YAML syntax error: " + e.msg);
-    }
-    if (!doc.IsDefined() || doc.IsNull()) fail(0, "", "the file is empty");
-    return Node{doc, node_line(doc, 1), ""};
+    auto doc = std::make_shared<const YamlNode>(
+        load_yaml(text, source_, input_limits().max_yaml_depth));
+    if (doc->kind == YamlNode::Kind::kNull) fail(0, "", "the file is empty");
+    const YamlNode* root = doc.get();
+    return Node{std::move(doc), root, node_line(*root, 1), ""};
   }
 
   void expect_map(const Node& n) const {
-    if (!n.node.IsMap()) fail(n, std::string("expected a mapping, found ") + type_name(n.node));
+    if (!n.is_map()) fail(n, std::string("expected a mapping, found ") + type_name(*n.node));
   }
   void expect_seq(const Node& n) const {
-    if (!n.node.IsSequence()) {
-      fail(n, std::string("expected a sequence, found ") + type_name(n.node));
-    }
+    if (!n.is_seq()) fail(n, std::string("expected a sequence, found ") + type_name(*n.node));
   }
 
   /// Map entries in document order; rejects non-scalar and duplicate keys.
   std::vector<std::pair<std::string, Node>> entries(const Node& map) const {
     expect_map(map);
     std::vector<std::pair<std::string, Node>> out;
-    for (auto it = map.node.begin(); it != map.node.end(); ++it) {
-      const int key_line = node_line(it->first, map.line);
-      if (!it->first.IsScalar()) fail(key_line, map.path, "keys must be plain names");
-      const std::string key = it->first.Scalar();
+    const auto& kv = map.node->children;
+    for (std::size_t i = 0; i + 1 < kv.size(); i += 2) {
+      const int key_line = node_line(kv[i], map.line);
+      if (kv[i].kind != YamlNode::Kind::kScalar) fail(key_line, map.path, "keys must be plain names");
+      const std::string& key = kv[i].scalar;
       const std::string path = join_path(map.path, key);
       for (const auto& seen : out) {
         if (seen.first == key) fail(key_line, path, "duplicate key");
       }
-      out.emplace_back(key, Node{it->second, node_line(it->second, key_line), path});
+      out.emplace_back(key, Node{map.doc, &kv[i + 1], node_line(kv[i + 1], key_line), path});
     }
     return out;
   }
@@ -262,10 +265,11 @@ class Reader {
 
   std::optional<Node> find(const Node& map, std::string_view key) const {
     expect_map(map);
-    for (auto it = map.node.begin(); it != map.node.end(); ++it) {
-      if (it->first.IsScalar() && it->first.Scalar() == key) {
-        const int kl = node_line(it->first, map.line);
-        return Node{it->second, node_line(it->second, kl), join_path(map.path, key)};
+    const auto& kv = map.node->children;
+    for (std::size_t i = 0; i + 1 < kv.size(); i += 2) {
+      if (kv[i].kind == YamlNode::Kind::kScalar && kv[i].scalar == key) {
+        const int kl = node_line(kv[i], map.line);
+        return Node{map.doc, &kv[i + 1], node_line(kv[i + 1], kl), join_path(map.path, key)};
       }
     }
     return std::nullopt;
@@ -279,17 +283,17 @@ class Reader {
 
   std::size_t size(const Node& seq) const {
     expect_seq(seq);
-    return seq.node.size();
+    return seq.node->size();
   }
 
   Node at(const Node& seq, std::size_t i) const {
-    const YAML::Node item = seq.node[i];
-    return Node{item, node_line(item, seq.line), index_path(seq.path, i)};
+    const YamlNode& item = seq.node->children.at(i);
+    return Node{seq.doc, &item, node_line(item, seq.line), index_path(seq.path, i)};
   }
 
   std::string string(const Node& n) const {
-    if (!n.node.IsScalar()) fail(n, std::string("expected a string, found ") + type_name(n.node));
-    return n.node.Scalar();
+    if (!n.is_scalar()) fail(n, std::string("expected a string, found ") + type_name(*n.node));
+    return n.scalar();
   }
 
   std::string nonempty_string(const Node& n) const {
@@ -299,24 +303,24 @@ class Reader {
   }
 
   double number(const Node& n) const {
-    if (!n.node.IsScalar()) fail(n, std::string("expected a number, found ") + type_name(n.node));
+    if (!n.is_scalar()) fail(n, std::string("expected a number, found ") + type_name(*n.node));
     double v = 0.0;
-    if (!parse_double(n.node.Scalar(), v)) {
-      fail(n, "expected a number, found '" + excerpt(n.node.Scalar()) + "'");
+    if (!parse_double(n.scalar(), v)) {
+      fail(n, "expected a number, found '" + excerpt(n.scalar()) + "'");
     }
     if (!std::isfinite(v)) {
-      fail(n, "must be a finite number, found '" + excerpt(n.node.Scalar()) + "'");
+      fail(n, "must be a finite number, found '" + excerpt(n.scalar()) + "'");
     }
     return v;
   }
 
   std::int64_t integer(const Node& n) const {
-    if (!n.node.IsScalar()) {
-      fail(n, std::string("expected an integer, found ") + type_name(n.node));
+    if (!n.is_scalar()) {
+      fail(n, std::string("expected an integer, found ") + type_name(*n.node));
     }
     std::int64_t v = 0;
-    if (!parse_int(n.node.Scalar(), v)) {
-      fail(n, "expected an integer, found '" + excerpt(n.node.Scalar()) + "'");
+    if (!parse_int(n.scalar(), v)) {
+      fail(n, "expected an integer, found '" + excerpt(n.scalar()) + "'");
     }
     return v;
   }
@@ -329,7 +333,7 @@ class Reader {
   }
 
   bool boolean(const Node& n) const {
-    const std::string s = n.node.IsScalar() ? n.node.Scalar() : std::string();
+    const std::string& s = n.scalar();
     if (s == "true") return true;
     if (s == "false") return false;
     fail(n, "expected true or false");
@@ -373,8 +377,11 @@ class Reader {
 
  private:
   int key_line(const Node& map, const std::string& key) const {
-    for (auto it = map.node.begin(); it != map.node.end(); ++it) {
-      if (it->first.IsScalar() && it->first.Scalar() == key) return node_line(it->first, map.line);
+    const auto& kv = map.node->children;
+    for (std::size_t i = 0; i + 1 < kv.size(); i += 2) {
+      if (kv[i].kind == YamlNode::Kind::kScalar && kv[i].scalar == key) {
+        return node_line(kv[i], map.line);
+      }
     }
     return map.line;
   }

@@ -152,7 +152,9 @@ PolicyParams resolve_params(const ParamOverrides& o) {
   if (o.pitch_weight) p.dpmirl.pitch_weight = *o.pitch_weight;
   if (o.smoothing) p.smoothing = *o.smoothing;
   if (o.class_fit) {
-    p.segmentation.class_fit = *o.class_fit == "em" ? ClassFit::kEm : ClassFit::kKMeans;
+    p.segmentation.class_fit = *o.class_fit == "em"       ? ClassFit::kEm
+                               : *o.class_fit == "kmeans" ? ClassFit::kKMeans
+                                                          : ClassFit::kAuto;
   }
   try {
     io::validate_policy_params(p, "command line");
@@ -222,6 +224,8 @@ int train(const fs::path& manifest, const fs::path& out, const ParamOverrides& o
   spdlog::info("training on {} demonstrations", ds.demos.size());
   InstructionPolicy policy = train_policy(ds.robot, ds.demos, params);
   policy.robot_hash = io::robot_hash(ds.robot);
+  spdlog::info("segmentation class fit: {}",
+               describe_class_fit(policy.segmentation, params.segmentation.class_fit));
   for (std::size_t j = 0; j < policy.segmentation.dof(); ++j) {
     const JointClassModel& jm = policy.segmentation.joints[j];
     if (!jm.em_converged) {

@@ -31,8 +31,9 @@ void add_param_flags(CLI::App* cmd, coteach::cli::ParamOverrides& p) {
       ->check(finite_number());
   cmd->add_option("--smoothing", p.smoothing, "additive smoothing of transition counts")
       ->check(finite_number());
-  cmd->add_option("--class-fit", p.class_fit, "class Gaussians: kmeans or em (docs/algorithms.md)")
-      ->check(CLI::IsMember({"kmeans", "em"}));
+  cmd->add_option("--class-fit", p.class_fit,
+                  "class Gaussians: kmeans, em or auto (the default; docs/algorithms.md)")
+      ->check(CLI::IsMember({"kmeans", "em", "auto"}));
 }
 
 

@@ -91,6 +91,8 @@ void SegmenterNode::segment_and_publish(const std::string& name, Dataset& d) {
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<Demonstration> demos = d.collector.take_demos();
     const SegmentationModel model = fit_segmentation(robot, demos, params_.segmentation);
+    spdlog::info("dataset '{}': segmentation class fit {}", name,
+                 describe_class_fit(model, params_.segmentation.class_fit));
     for (std::size_t j = 0; j < model.dof(); ++j) {
       if (!model.joints[j].em_converged) {
         spdlog::warn("dataset '{}': EM on joint '{}' stopped unconverged after {} iterations; "

@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "core_fixtures.hpp"
+#include "coteach/core/policy.hpp"
 #include "coteach/core/segmentation.hpp"
 
 namespace coteach {
@@ -86,6 +88,7 @@ TEST(EmMixture1d, FitSegmentationWithEmClassifiesSlowMotionAsMotion) {
   for (std::size_t i = 0; i < v.size(); ++i) vel(static_cast<Eigen::Index>(i), 0) = v[i];
   const std::vector<Demonstration> demos{test::demo_from_velocity(robot, vel)};
   SegmentationParams kp;
+  kp.class_fit = ClassFit::kKMeans;
   SegmentationParams ep;
   ep.class_fit = ClassFit::kEm;
   const SegmentationModel km = fit_segmentation(robot, demos, kp);
@@ -198,6 +201,74 @@ TEST(EmMixture1d, MovingDirectionIsTheVelocitySignUnderEm) {
   EXPECT_EQ(e.classify(0, 0.001), Motion::kStationary);
   EXPECT_STREQ(class_fit_name(ClassFit::kEm), "em");
   EXPECT_STREQ(class_fit_name(ClassFit::kKMeans), "kmeans");
+}
+
+// ClassFit::kAuto (the training default): EM when the hard partition widened a joint's
+// stationary class more than twice over the mixture's. On the slow-motion set k-means'
+// stationary sd is 0.1074 and EM's just below 0.01633 (tests above): ratio about 6.6.
+TEST(ClassFitAuto, ChoosesEmWhenKMeansWidensTheStationaryClass) {
+  const RobotModel robot = test::planar_robot(1);
+  const std::vector<double> v = slow_motion_values();
+  Eigen::MatrixXd vel(static_cast<Eigen::Index>(v.size()), 1);
+  for (std::size_t i = 0; i < v.size(); ++i) vel(static_cast<Eigen::Index>(i), 0) = v[i];
+  const std::vector<Demonstration> demos{test::demo_from_velocity(robot, vel)};
+  SegmentationParams ap;
+  ap.class_fit = ClassFit::kAuto;
+  SegmentationParams ep;
+  ep.class_fit = ClassFit::kEm;
+  const SegmentationModel a = fit_segmentation(robot, demos, ap);
+  const SegmentationModel e = fit_segmentation(robot, demos, ep);
+  EXPECT_EQ(a.params.class_fit, ClassFit::kEm);
+  EXPECT_GT(a.stationary_width_ratio, 6.5);
+  EXPECT_LT(a.stationary_width_ratio, 6.8);
+  EXPECT_EQ(a.joints[0].classes[1].variance, e.joints[0].classes[1].variance);
+  EXPECT_EQ(a.joints[0].classes[0].mean, e.joints[0].classes[0].mean);
+  const std::string why = describe_class_fit(a, ClassFit::kAuto);
+  EXPECT_EQ(why.rfind("em (auto: widest k-means stationary class 6.", 0), 0u) << why;
+  EXPECT_NE(why.find("x the mixture's, over 2)"), std::string::npos) << why;
+  EXPECT_EQ(describe_class_fit(e, ClassFit::kEm), "em");
+}
+
+// Crisp strokes: noise -0.02 / 0 / +0.02 and motions at 0.55 ... 0.65 a side. The k-means
+// partition separates them exactly, so its stationary class is the noise (sd 0.01633) and EM
+// has nothing to give back: ratio about 1, and auto keeps the k-means classes.
+TEST(ClassFitAuto, KeepsKMeansWhenThePartitionIsClean) {
+  const RobotModel robot = test::planar_robot(1);
+  std::vector<double> v;
+  for (const double x : {-0.02, 0.0, 0.02}) v.insert(v.end(), 200, x);
+  for (int sign : {+1, -1}) {
+    for (int i = 0; i <= 10; ++i) v.insert(v.end(), 20, sign * (0.55 + 0.01 * i));
+  }
+  Eigen::MatrixXd vel(static_cast<Eigen::Index>(v.size()), 1);
+  for (std::size_t i = 0; i < v.size(); ++i) vel(static_cast<Eigen::Index>(i), 0) = v[i];
+  const std::vector<Demonstration> demos{test::demo_from_velocity(robot, vel)};
+  SegmentationParams ap;
+  ap.class_fit = ClassFit::kAuto;
+  SegmentationParams kp;
+  kp.class_fit = ClassFit::kKMeans;
+  const SegmentationModel a = fit_segmentation(robot, demos, ap);
+  const SegmentationModel k = fit_segmentation(robot, demos, kp);
+  EXPECT_EQ(a.params.class_fit, ClassFit::kKMeans);
+  EXPECT_GT(a.stationary_width_ratio, 0.9);
+  EXPECT_LT(a.stationary_width_ratio, 1.1);
+  EXPECT_NEAR(std::sqrt(k.joints[0].classes[1].variance), 0.01633, 1e-4);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(a.joints[0].classes[c].mean, k.joints[0].classes[c].mean);
+    EXPECT_EQ(a.joints[0].classes[c].variance, k.joints[0].classes[c].variance);
+  }
+  EXPECT_EQ(a.joints[0].em_iterations, 0);  // the chosen model is k-means'
+  EXPECT_EQ(k.stationary_width_ratio, 0.0);  // k-means alone fits no mixture
+}
+
+// A model must say which rule classifies with it: an unresolved one is refused.
+TEST(ClassFitAuto, AnUnresolvedModelIsRefused) {
+  SegmentationModel m;
+  m.params.class_fit = ClassFit::kAuto;
+  m.joints.resize(1);
+  EXPECT_THROW(MotionClassifier{m}, std::invalid_argument);
+  EXPECT_STREQ(class_fit_name(ClassFit::kAuto), "auto");
+  EXPECT_EQ(PolicyParams{}.segmentation.class_fit, ClassFit::kAuto);
+  EXPECT_EQ(SegmentationParams{}.class_fit, ClassFit::kKMeans);
 }
 
 }  // namespace

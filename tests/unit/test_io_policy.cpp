@@ -39,6 +39,8 @@ InstructionPolicy make_policy() {
   p.robot_hash = coteach::io::robot_hash(loader());
   p.dof = 2;
   p.object_names = {"pile", "truck"};
+  // A trained policy records the fit its model was made with (training's kAuto is resolved).
+  p.params.segmentation.class_fit = coteach::ClassFit::kKMeans;
   p.segmentation.params = p.params.segmentation;
   for (int j = 0; j < 2; ++j) {
     coteach::JointClassModel m;
@@ -379,6 +381,10 @@ TEST(PolicyYaml, ClassFitIsOptionalAndKMeansWhenAbsent) {
   const std::string bad = rehash(replace_once(text, "class_fit: em", "class_fit: gmm"));
   expect_error(bad, line_of(text, "    class_fit: em"), "params.segmentation.class_fit",
                "must be 'kmeans' or 'em'");
+  // `auto` is a training request: a policy names the fit its model was made with.
+  const std::string unresolved = rehash(replace_once(text, "class_fit: em", "class_fit: auto"));
+  expect_error(unresolved, line_of(text, "    class_fit: em"), "params.segmentation.class_fit",
+               "'auto' is resolved when the policy is trained");
 }
 
 // In a training config the key is optional like every other: absent, the default applies.
@@ -389,8 +395,11 @@ TEST(PolicyYaml, TrainingConfigReadsClassFit) {
   EXPECT_EQ(
       parse_policy_params("segmentation:\n  class_fit: kmeans\n", "c.yaml").segmentation.class_fit,
       coteach::ClassFit::kKMeans);
+  EXPECT_EQ(parse_policy_params("segmentation:\n  class_fit: auto\n", "c.yaml")
+                .segmentation.class_fit,
+            coteach::ClassFit::kAuto);
   EXPECT_EQ(parse_policy_params("segmentation:\n  eta: 0.4\n", "c.yaml").segmentation.class_fit,
-            coteach::PolicyParams{}.segmentation.class_fit);
+            coteach::ClassFit::kAuto);  // the training default
   EXPECT_THROW(parse_policy_params("segmentation:\n  class_fit: 3\n", "c.yaml"),
                coteach::io::InputError);
   // The complete file a calibration writes names it.

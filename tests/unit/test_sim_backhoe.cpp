@@ -700,8 +700,12 @@ TEST(BackhoePipeline, TrainsAPolicyWithSubgoals) {
     truck = truck || g.object == 1;
   }
   EXPECT_TRUE(pile && truck);
-  // How well the default segmentation agrees with the backhoe's ground truth (reported; the
-  // defaults were tuned on the other world).
+  // The default segmentation agrees with the backhoe's ground truth (issue target: >= 95 % of
+  // samples within 2 samples of a true change; k-means classes gave 77.6 %): the experts' ramps
+  // and feathered strokes widen k-means' stationary class, so the default fit (auto) is EM.
+  EXPECT_EQ(policy.segmentation.params.class_fit, ClassFit::kEm);
+  EXPECT_EQ(policy.params.segmentation.class_fit, ClassFit::kEm);
+  EXPECT_GT(policy.segmentation.stationary_width_ratio, 2.0);
   LabelAgreement total;
   for (const auto& d : ds.demos) {
     const auto segs = segment_demo(policy.segmentation, d.demo, 0);
@@ -709,7 +713,34 @@ TEST(BackhoePipeline, TrainsAPolicyWithSubgoals) {
   }
   std::printf("backhoe primitive agreement: exact %.4f, within 2 samples %.4f (%zu samples)\n",
               total.exact_rate(), total.tolerant_rate(), total.samples);
-  EXPECT_GT(total.tolerant_rate(), 0.5);
+  EXPECT_GE(total.tolerant_rate(), 0.95);
+}
+
+// The same on demos no default was chosen on (seed 21), and the k-means classes for contrast.
+TEST(BackhoePipeline, DefaultSegmentationAgreesWithTheTruthOnUntunedDemos) {
+  SimOptions o;
+  o.demos = 6;
+  o.seed = 21;
+  const SimulatedDataset ds = simulate_backhoe(o);
+  std::vector<Demonstration> demos;
+  for (const auto& d : ds.demos) demos.push_back(d.demo);
+  const auto agreement = [&](const SegmentationParams& params) {
+    const SegmentationModel model = fit_segmentation(ds.robot, demos, params);
+    LabelAgreement total;
+    for (const auto& d : ds.demos) {
+      const auto segs = segment_demo(model, d.demo, 0);
+      total += label_agreement(labels_from_segments(segs, d.demo.size()), d.true_primitive, 2);
+    }
+    return total.tolerant_rate();
+  };
+  SegmentationParams kmeans = PolicyParams{}.segmentation;
+  kmeans.class_fit = ClassFit::kKMeans;
+  const double with_defaults = agreement(PolicyParams{}.segmentation);
+  const double with_kmeans = agreement(kmeans);
+  std::printf("backhoe seed 21 agreement within 2 samples: defaults %.4f, k-means %.4f\n",
+              with_defaults, with_kmeans);
+  EXPECT_GE(with_defaults, 0.95);
+  EXPECT_LT(with_kmeans, 0.9);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <set>
@@ -290,7 +291,17 @@ KMeans1dResult kmeans3_1d(std::span<const double> values, int max_iterations) {
   return r;
 }
 
-const char* class_fit_name(ClassFit fit) { return fit == ClassFit::kEm ? "em" : "kmeans"; }
+const char* class_fit_name(ClassFit fit) {
+  switch (fit) {
+    case ClassFit::kEm:
+      return "em";
+    case ClassFit::kAuto:
+      return "auto";
+    case ClassFit::kKMeans:
+      break;
+  }
+  return "kmeans";
+}
 
 namespace {
 
@@ -508,6 +519,7 @@ SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demo
     total += d.size();
   }
   std::vector<double> pool(total);
+  std::vector<JointClassModel> km_joints, em_joints;
   for (std::size_t j = 0; j < dof; ++j) {
     std::size_t at = 0;
     for (const auto& d : demos) {
@@ -517,27 +529,47 @@ SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demo
     }
     const KMeans1dResult km = kmeans3_1d(pool, params.max_iterations);
     const double vmax = robot.joints[j].max_velocity;
-    if (params.class_fit == ClassFit::kEm) {
-      // The same variance floor as the class Gaussians get (joint_class_model).
-      const Mixture1dResult em =
-          em_mixture3_1d(pool, km, std::pow(1e-4 * vmax, 2), params.max_iterations);
-      JointClassModel jm = joint_class_model(clusters_of(em), vmax, params, total);
-      jm.iterations = km.iterations;
-      jm.em_iterations = em.iterations;
-      jm.em_converged = em.converged;
-      model.joints.push_back(jm);
-    } else {
-      JointClassModel jm = joint_class_model(clusters_of(km), vmax, params, total);
-      jm.iterations = km.iterations;
-      model.joints.push_back(jm);
-    }
+    JointClassModel hard = joint_class_model(clusters_of(km), vmax, params, total);
+    hard.iterations = km.iterations;
+    km_joints.push_back(hard);
+    if (params.class_fit == ClassFit::kKMeans) continue;
+    // The same variance floor as the class Gaussians get (joint_class_model).
+    const Mixture1dResult em =
+        em_mixture3_1d(pool, km, std::pow(1e-4 * vmax, 2), params.max_iterations);
+    JointClassModel soft = joint_class_model(clusters_of(em), vmax, params, total);
+    soft.iterations = km.iterations;
+    soft.em_iterations = em.iterations;
+    soft.em_converged = em.converged;
+    em_joints.push_back(soft);
+    const double widening = std::sqrt(hard.classes[1].variance / soft.classes[1].variance);
+    model.stationary_width_ratio = std::max(model.stationary_width_ratio, widening);
   }
+  if (params.class_fit == ClassFit::kAuto) {
+    model.params.class_fit = model.stationary_width_ratio > kAutoWidthRatio ? ClassFit::kEm
+                                                                             : ClassFit::kKMeans;
+  }
+  model.joints = model.params.class_fit == ClassFit::kEm ? std::move(em_joints)
+                                                         : std::move(km_joints);
   return model;
+}
+
+std::string describe_class_fit(const SegmentationModel& model, ClassFit asked) {
+  std::string s = class_fit_name(model.params.class_fit);
+  if (asked != ClassFit::kAuto) return s;
+  char ratio[32];
+  std::snprintf(ratio, sizeof ratio, "%.2f", model.stationary_width_ratio);
+  return s + " (auto: widest k-means stationary class " + ratio + "x the mixture's, " +
+         (model.params.class_fit == ClassFit::kEm ? "over " : "not over ") +
+         std::to_string(static_cast<int>(kAutoWidthRatio)) + ")";
 }
 
 MotionClassifier::MotionClassifier(const SegmentationModel& model)
     : log_odds_(std::log((1.0 - model.params.eta) / model.params.eta)),
       direction_by_sign_(model.params.class_fit == ClassFit::kEm) {
+  if (model.params.class_fit == ClassFit::kAuto) {
+    throw std::invalid_argument(
+        "segmentation model with class_fit auto: fit_segmentation resolves it to kmeans or em");
+  }
   for (const JointClassModel& jm : model.joints) {
     Joint j;
     for (int k = 0; k < 3; ++k) {

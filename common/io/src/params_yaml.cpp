@@ -136,8 +136,15 @@ PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
         p.segmentation.class_fit = ClassFit::kKMeans;
       } else if (name == "em") {
         p.segmentation.class_fit = ClassFit::kEm;
+      } else if (name == "auto" && !require_all) {
+        p.segmentation.class_fit = ClassFit::kAuto;
+      } else if (name == "auto") {
+        r.fail(*fit, "must be 'kmeans' or 'em' in a policy file: 'auto' is resolved when the "
+                     "policy is trained");
       } else {
-        r.fail(*fit, "must be 'kmeans' or 'em', found '" + name + "'");
+        r.fail(*fit, std::string(require_all ? "must be 'kmeans' or 'em'"
+                                             : "must be 'kmeans', 'em' or 'auto'") +
+                         ", found '" + name + "'");
       }
     }
   }

@@ -42,7 +42,9 @@ struct GuidanceParams {
 };
 
 struct PolicyParams {
-  SegmentationParams segmentation;
+  /// Training asks for ClassFit::kAuto by default; a trained policy's copy holds the fit that
+  /// fit_segmentation chose (kKMeans or kEm), as its segmentation model does.
+  SegmentationParams segmentation = {.class_fit = ClassFit::kAuto};
   DpmirlParams dpmirl;
   /// Additive (Lidstone) smoothing added to every off-diagonal transition count.
   double smoothing = 0.1;

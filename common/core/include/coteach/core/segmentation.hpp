@@ -27,9 +27,16 @@ int min_duration_samples(double min_duration, double sample_period);
 enum class ClassFit {
   kKMeans,  ///< one Gaussian per k-means cluster (hard partition)
   kEm,      ///< the k-means fit refined by EM to the maximum-likelihood 3-component mixture
+  /// Training only: EM when the hard partition widened some joint's stationary class more than
+  /// kAutoWidthRatio times over the mixture's, else k-means. fit_segmentation resolves it, so a
+  /// fitted model (and a policy file) always names kmeans or em.
+  kAuto,
 };
 
-/// "kmeans" / "em" (the YAML spelling).
+/// ClassFit::kAuto's rule: k-means stationary sd / EM stationary sd, largest over the joints.
+inline constexpr double kAutoWidthRatio = 2.0;
+
+/// "kmeans" / "em" / "auto" (the YAML spelling).
 const char* class_fit_name(ClassFit fit);
 
 struct SegmentationParams {
@@ -42,6 +49,8 @@ struct SegmentationParams {
   double min_motion_fraction = 0.05;
   /// Lloyd passes cap per joint; with ClassFit::kEm also the EM iterations cap per joint.
   int max_iterations = 200;
+  /// kKMeans here, so that a model built by hand is what it was before kAuto existed; the
+  /// training default (PolicyParams) is kAuto.
   ClassFit class_fit = ClassFit::kKMeans;
 };
 
@@ -65,8 +74,12 @@ struct JointClassModel {
 };
 
 struct SegmentationModel {
+  /// As fitted: class_fit is kKMeans or kEm (kAuto resolved).
   SegmentationParams params;
   std::vector<JointClassModel> joints;
+  /// Largest k-means / EM stationary sd ratio over the joints when both were fitted (class_fit
+  /// kAuto or kEm), else 0. Not serialised: it reports why kAuto chose.
+  double stationary_width_ratio = 0.0;
 
   std::size_t dof() const { return joints.size(); }
 };
@@ -130,6 +143,10 @@ Mixture1dResult em_mixture3_1d(std::span<const double> values, const KMeans1dRes
 /// Fits the per-joint class model on the velocities of all demonstrations, pooled per joint.
 SegmentationModel fit_segmentation(const RobotModel& robot, std::span<const Demonstration> demos,
                                    const SegmentationParams& params);
+
+/// One line for logs: the fit a model was made with and, when `asked` was kAuto, why, e.g.
+/// "em (auto: k-means stationary class 5.73x the mixture's on some joint, over 2)".
+std::string describe_class_fit(const SegmentationModel& model, ClassFit asked);
 
 /// Per-sample primitives (T entries) of one demonstration's velocities (T x n) [rad/s].
 std::vector<PrimitiveCode> classify_samples(const SegmentationModel& model,

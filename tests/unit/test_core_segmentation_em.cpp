@@ -27,6 +27,13 @@ std::vector<double> slow_motion_values() {
   return v;
 }
 
+// The values as one recording of a one-joint robot.
+Demonstration one_joint_demo(const RobotModel& robot, const std::vector<double>& v) {
+  Eigen::MatrixXd vel(static_cast<Eigen::Index>(v.size()), 1);
+  for (std::size_t i = 0; i < v.size(); ++i) vel(static_cast<Eigen::Index>(i), 0) = v[i];
+  return test::demo_from_velocity(robot, vel);
+}
+
 // k-means' fixed point, by hand: by symmetry the stationary mean is 0 and the boundary to the
 // positive cluster lies at b = m+ / 2, where m+ is the mean of the speeds above b; speeds are
 // uniform on [0.2, 1], so m+ = (b + 1) / 2 and b = 1/3. The speeds 0.20 ... 0.33 (14 x 4 = 56
@@ -84,9 +91,7 @@ TEST(EmMixture1d, EmGivesTheSlowSamplesBackToTheMotion) {
 TEST(EmMixture1d, FitSegmentationWithEmClassifiesSlowMotionAsMotion) {
   const RobotModel robot = test::planar_robot(1);
   const std::vector<double> v = slow_motion_values();
-  Eigen::MatrixXd vel(static_cast<Eigen::Index>(v.size()), 1);
-  for (std::size_t i = 0; i < v.size(); ++i) vel(static_cast<Eigen::Index>(i), 0) = v[i];
-  const std::vector<Demonstration> demos{test::demo_from_velocity(robot, vel)};
+  const std::vector<Demonstration> demos{one_joint_demo(robot, v)};
   SegmentationParams kp;
   kp.class_fit = ClassFit::kKMeans;
   SegmentationParams ep;
@@ -128,9 +133,7 @@ TEST(EmMixture1d, IterationCapStopsWithTheLastIterate) {
 
   // Through fit_segmentation: the cap is max_iterations and the joint reports the stop.
   const RobotModel robot = test::planar_robot(1);
-  Eigen::MatrixXd vel(static_cast<Eigen::Index>(v.size()), 1);
-  for (std::size_t i = 0; i < v.size(); ++i) vel(static_cast<Eigen::Index>(i), 0) = v[i];
-  const std::vector<Demonstration> demos{test::demo_from_velocity(robot, vel)};
+  const std::vector<Demonstration> demos{one_joint_demo(robot, v)};
   SegmentationParams p;
   p.class_fit = ClassFit::kEm;
   p.max_iterations = km.iterations;  // just enough for k-means; EM needs more (full.iterations)
@@ -209,9 +212,7 @@ TEST(EmMixture1d, MovingDirectionIsTheVelocitySignUnderEm) {
 TEST(ClassFitAuto, ChoosesEmWhenKMeansWidensTheStationaryClass) {
   const RobotModel robot = test::planar_robot(1);
   const std::vector<double> v = slow_motion_values();
-  Eigen::MatrixXd vel(static_cast<Eigen::Index>(v.size()), 1);
-  for (std::size_t i = 0; i < v.size(); ++i) vel(static_cast<Eigen::Index>(i), 0) = v[i];
-  const std::vector<Demonstration> demos{test::demo_from_velocity(robot, vel)};
+  const std::vector<Demonstration> demos{one_joint_demo(robot, v)};
   SegmentationParams ap;
   ap.class_fit = ClassFit::kAuto;
   SegmentationParams ep;
@@ -239,9 +240,7 @@ TEST(ClassFitAuto, KeepsKMeansWhenThePartitionIsClean) {
   for (int sign : {+1, -1}) {
     for (int i = 0; i <= 10; ++i) v.insert(v.end(), 20, sign * (0.55 + 0.01 * i));
   }
-  Eigen::MatrixXd vel(static_cast<Eigen::Index>(v.size()), 1);
-  for (std::size_t i = 0; i < v.size(); ++i) vel(static_cast<Eigen::Index>(i), 0) = v[i];
-  const std::vector<Demonstration> demos{test::demo_from_velocity(robot, vel)};
+  const std::vector<Demonstration> demos{one_joint_demo(robot, v)};
   SegmentationParams ap;
   ap.class_fit = ClassFit::kAuto;
   SegmentationParams kp;

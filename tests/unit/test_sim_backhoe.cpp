@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <numbers>
@@ -681,14 +682,33 @@ TEST(World, UnknownNamesAreRefusedWithTheKnownOnes) {
 // ---------------------------------------------------------------------------------------------
 // The offline pipeline on backhoe data
 
-TEST(BackhoePipeline, TrainsAPolicyWithSubgoals) {
+// Six backhoe demonstrations (5 cycles each) and the agreement of a model's segments with
+// their ground truth, within 2 samples of a true change (docs/algorithms.md §5).
+SimulatedDataset six_demos(std::uint64_t seed) {
   SimOptions o;
   o.demos = 6;
-  o.seed = 1;
-  const SimulatedDataset ds = simulate_backhoe(o);
-  std::vector<Demonstration> train;
-  for (const auto& d : ds.demos) train.push_back(d.demo);
-  const InstructionPolicy policy = train_policy(ds.robot, train, PolicyParams{});
+  o.seed = seed;
+  return simulate_backhoe(o);
+}
+
+std::vector<Demonstration> demos_of(const SimulatedDataset& ds) {
+  std::vector<Demonstration> demos;
+  for (const auto& d : ds.demos) demos.push_back(d.demo);
+  return demos;
+}
+
+LabelAgreement truth_agreement(const SegmentationModel& model, const SimulatedDataset& ds) {
+  LabelAgreement total;
+  for (const auto& d : ds.demos) {
+    const auto segs = segment_demo(model, d.demo, 0);
+    total += label_agreement(labels_from_segments(segs, d.demo.size()), d.true_primitive, 2);
+  }
+  return total;
+}
+
+TEST(BackhoePipeline, TrainsAPolicyWithSubgoals) {
+  const SimulatedDataset ds = six_demos(1);
+  const InstructionPolicy policy = train_policy(ds.robot, demos_of(ds), PolicyParams{});
   std::printf("backhoe policy: %zu subgoals, %zu primitives, %zu segments\n",
               policy.subgoal_count(), policy.primitive_count(), policy.summary.segments);
   EXPECT_GE(policy.subgoal_count(), 4u);
@@ -706,11 +726,7 @@ TEST(BackhoePipeline, TrainsAPolicyWithSubgoals) {
   EXPECT_EQ(policy.segmentation.params.class_fit, ClassFit::kEm);
   EXPECT_EQ(policy.params.segmentation.class_fit, ClassFit::kEm);
   EXPECT_GT(policy.segmentation.stationary_width_ratio, 2.0);
-  LabelAgreement total;
-  for (const auto& d : ds.demos) {
-    const auto segs = segment_demo(policy.segmentation, d.demo, 0);
-    total += label_agreement(labels_from_segments(segs, d.demo.size()), d.true_primitive, 2);
-  }
+  const LabelAgreement total = truth_agreement(policy.segmentation, ds);
   std::printf("backhoe primitive agreement: exact %.4f, within 2 samples %.4f (%zu samples)\n",
               total.exact_rate(), total.tolerant_rate(), total.samples);
   EXPECT_GE(total.tolerant_rate(), 0.95);
@@ -718,20 +734,10 @@ TEST(BackhoePipeline, TrainsAPolicyWithSubgoals) {
 
 // The same on demos no default was chosen on (seed 21), and the k-means classes for contrast.
 TEST(BackhoePipeline, DefaultSegmentationAgreesWithTheTruthOnUntunedDemos) {
-  SimOptions o;
-  o.demos = 6;
-  o.seed = 21;
-  const SimulatedDataset ds = simulate_backhoe(o);
-  std::vector<Demonstration> demos;
-  for (const auto& d : ds.demos) demos.push_back(d.demo);
+  const SimulatedDataset ds = six_demos(21);
+  const std::vector<Demonstration> demos = demos_of(ds);
   const auto agreement = [&](const SegmentationParams& params) {
-    const SegmentationModel model = fit_segmentation(ds.robot, demos, params);
-    LabelAgreement total;
-    for (const auto& d : ds.demos) {
-      const auto segs = segment_demo(model, d.demo, 0);
-      total += label_agreement(labels_from_segments(segs, d.demo.size()), d.true_primitive, 2);
-    }
-    return total.tolerant_rate();
+    return truth_agreement(fit_segmentation(ds.robot, demos, params), ds).tolerant_rate();
   };
   SegmentationParams kmeans = PolicyParams{}.segmentation;
   kmeans.class_fit = ClassFit::kKMeans;

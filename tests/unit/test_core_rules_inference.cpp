@@ -368,6 +368,25 @@ TEST(InferenceRules, ArrivalIsAnticipatedAlongTheOperatorsOwnMotion) {
   EXPECT_EQ(out.instructed, code("32"));
 }
 
+// `confidence` belongs to the instruction on the screen: each decision sets it (issue: it used
+// to stay from the decision before when decide() returned early). At q = 0: 12 -> T1 with
+// 5.1 / 14.4 (above). Arrived at T1, the only move that brings the tool 20 % closer to S0 is
+// 32 (11, 21 and 23 do not): one candidate, so its share, the confidence, is 1.
+TEST(InferenceRules, EachDecisionSetsTheConfidenceOfItsInstruction) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = hand_policy(robot);
+  Session s(p, robot);
+  const Instruction& first = s.run("22", 5);
+  ASSERT_EQ(first.instructed, code("12"));
+  EXPECT_NEAR(first.confidence, 5.1 / 14.4, 1e-12);
+  s.q = Eigen::Vector2d(0.5, 0.0);
+  const Instruction& out = s.run("12", 1);
+  ASSERT_EQ(out.event, PlanEvent::kArrived);
+  ASSERT_EQ(out.instructed, code("32"));
+  EXPECT_EQ(out.ranked, (std::vector<PrimitiveCode>{code("32")}));
+  EXPECT_EQ(out.confidence, 1.0);
+}
+
 // A timed move into a joint limit is re-planned at once (section 4.4, blocked). Joint 0 stops
 // at 0.05 rad; the operator's own 11, a move within S0 lasting 1 s (edge S0 -11-> S0), is
 // adopted at 0.28 s; at q0 = 0.04 rad one more sample of 0.5 rad/s would pass the limit

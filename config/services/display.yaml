@@ -25,3 +25,7 @@ stale_periods: 3               # stale banner after 3 update periods without a s
 update_rate_hz: 25.0           # [Hz] frames pushed to the page
 accept_browser_joystick: false # publish the page's gamepad / keyboard input on rt/coteach/joystick
 tool_name: bucket              # the tool point in "until the bucket is at the truck target"
+service_timeout_ms: 1500       # [ms] a service silent this long is shown gone (> status_period_ms)
+offline_after_ms: 2000         # [ms] no instruction this long: guidance offline, not paused
+policy_service: policy_server  # status name of the policy server whose instructions are shown
+text_px: 29                    # [CSS px] text the operator reads: 20 arcmin at 70 cm, 10" tablet

@@ -20,7 +20,8 @@ add_custom_command(
   COMMENT "Embedding the operator page"
   VERBATIM)
 
-add_library(coteach_display STATIC display_model.cpp display_view.cpp display_http.cpp
+add_library(coteach_display STATIC display_model.cpp display_view.cpp display_connection.cpp
+  display_http.cpp
   display_config.cpp display_node.cpp ${display_web_cpp})
 target_include_directories(coteach_display PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(coteach_display PUBLIC coteach_app coteach_dds coteach_io

@@ -40,6 +40,14 @@ DisplayConfig load_display_config(const app::LaunchOptions& options) {
   m.optional("accept_browser_joystick", c.accept_browser_joystick);
   m.optional("tool_name", c.tool_name);
   if (c.tool_name.empty()) m.fail("tool_name", "must not be empty (the default is 'tool')");
+  m.optional("service_timeout_ms", c.service_timeout_ms);
+  if (c.service_timeout_ms < 100) m.fail("service_timeout_ms", "must be >= 100");
+  m.optional("offline_after_ms", c.offline_after_ms);
+  if (c.offline_after_ms < 100) m.fail("offline_after_ms", "must be >= 100");
+  m.optional("policy_service", c.policy_service);
+  if (c.policy_service.empty()) m.fail("policy_service", "must not be empty");
+  m.optional("text_px", c.text_px);
+  if (!(c.text_px >= 12.0 && c.text_px <= 96.0)) m.fail("text_px", "must be in [12, 96]");
   m.check_file("robot", c.robot, "robot description");
   const RobotModel robot = io::load_robot(c.robot);
   if (robot.find_pattern(c.pattern) == nullptr) {
@@ -47,6 +55,32 @@ DisplayConfig load_display_config(const app::LaunchOptions& options) {
   }
   m.finish();
   return c;
+}
+
+ViewOptions view_options(const DisplayConfig& c) {
+  ViewOptions o;
+  o.match_band = c.match_band;
+  o.deadzone = c.deadzone;
+  o.stale_after = c.stale_periods / c.update_rate_hz;
+  o.tool_name = c.tool_name;
+  o.service_timeout = c.service_timeout_ms / 1000.0;
+  o.offline_after = c.offline_after_ms / 1000.0;
+  o.policy_service = c.policy_service;
+  return o;
+}
+
+nlohmann::ordered_json page_layout_json(const Layout& layout, const DisplayConfig& c) {
+  nlohmann::ordered_json j = layout_json(layout);
+  j["mode"] = c.mode;
+  j["update_rate_hz"] = c.update_rate_hz;
+  j["stale_after"] = view_options(c).stale_after;
+  j["match_band"] = c.match_band;
+  j["deadzone"] = c.deadzone;
+  j["accept_browser_joystick"] = c.accept_browser_joystick;
+  j["text_px"] = c.text_px;
+  j["tool_name"] = c.tool_name;
+  j["offline_advice"] = offline_advice();
+  return j;
 }
 
 }  // namespace coteach::display

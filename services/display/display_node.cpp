@@ -2,8 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <cmath>
-
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/io/atomic_file.hpp"
@@ -13,18 +11,13 @@
 namespace coteach::display {
 namespace {
 
-using namespace std::chrono_literals;
-
 double seconds(dds::Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 }  // namespace
 
 DisplayNode::DisplayNode(DisplayConfig config) : config_(std::move(config)) {
   layout_ = make_layout(io::load_robot(config_.robot), config_.pattern);
-  view_options_.match_band = config_.match_band;
-  view_options_.deadzone = config_.deadzone;
-  view_options_.stale_after = config_.stale_periods / config_.update_rate_hz;
-  view_options_.tool_name = config_.tool_name;
+  view_options_ = view_options(config_);
   selected_ = config_.robot_id;
   browser_robot_ = selected_;
   if (!config_.record_file.empty()) {
@@ -54,13 +47,7 @@ DisplayNode::DisplayNode(DisplayConfig config) : config_(std::move(config)) {
   joystick_in_->set_notify(loop_->notifier());
   status_in_->set_notify(loop_->notifier());
   if (config_.http_enabled) {
-    nlohmann::ordered_json layout = layout_json(layout_);
-    layout["mode"] = config_.mode;
-    layout["update_rate_hz"] = config_.update_rate_hz;
-    layout["stale_after"] = view_options_.stale_after;
-    layout["match_band"] = config_.match_band;
-    layout["deadzone"] = config_.deadzone;
-    layout["accept_browser_joystick"] = config_.accept_browser_joystick;
+    const nlohmann::ordered_json layout = page_layout_json(layout_, config_);
     DisplayHttpServer::JoystickHandler handler;
     if (config_.accept_browser_joystick) {
       handler = [this](const std::string& body) { return accept_browser_joystick(body); };
@@ -130,10 +117,12 @@ void DisplayNode::take_samples() {
     browser_robot_ = selected_;
   };
   while (auto s = status_in_->try_take()) {
+    const auto now = dds::Clock::now();
     auto& t = topics_[dds::topics::kStatus.name()];
     ++t.samples;
-    t.last = dds::Clock::now();
+    t.last = now;
     for (const auto& line : model_.update(*s)) spdlog::info("{}", line);
+    if (model_.services().contains(s->name())) status_rx_[s->name()] = now;
   }
   while (auto j = joystick_in_->try_take()) {
     const auto now = dds::Clock::now();
@@ -178,12 +167,18 @@ void DisplayNode::publish_frame(dds::Clock::time_point now) {
   }
   const Frame f = compute_frame(layout_, in, view_options_);
   nlohmann::ordered_json j = frame_json(f);
+  std::vector<ServiceSeen> seen;
   nlohmann::ordered_json services = nlohmann::ordered_json::array();
   for (const auto& [name, s] : model_.services()) {
+    seen.push_back({name, to_string(s.state()), seconds(now - status_rx_[name])});
     services.push_back({{"name", name},
-                        {"state", to_string(s.state())},
-                        {"policy_version", s.policy_version()}});
+                        {"state", seen.back().state},
+                        {"policy_version", s.policy_version()},
+                        {"age", seen.back().age},
+                        {"gone", service_gone(seen.back(), view_options_)}});
   }
+  const ConnectionView connection = connection_view(f, seen, view_options_);
+  j["connection"] = connection_json(connection);
   j["services"] = services;
   j["writers"] = {{"instruction", instruction_in_->matched()},
                   {"joystick", joystick_in_->matched()}};
@@ -191,6 +186,7 @@ void DisplayNode::publish_frame(dds::Clock::time_point now) {
 
   nlohmann::ordered_json h;
   h["status"] = f.stale() ? "stale" : "ok";
+  h["connection"] = to_string(connection.state);
   h["robot_id"] = selected_;
   h["mode"] = config_.mode;
   h["update_rate_hz"] = config_.update_rate_hz;

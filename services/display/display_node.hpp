@@ -43,9 +43,19 @@ struct DisplayConfig {
   double update_rate_hz = 25.0;         ///< [Hz] frames pushed to the page
   bool accept_browser_joystick = false; ///< publish the page's joystick input on DDS
   std::string tool_name = "tool";       ///< operator's word for the tool point ("bucket")
+  /// [ms] a service silent for longer is shown gone (more than the services' status period)
+  int service_timeout_ms = 1500;
+  int offline_after_ms = 2000;          ///< [ms] no instruction for this long: guidance offline
+  std::string policy_service = "policy_server";  ///< status name of the policy server
+  /// [CSS px] font size of what the operator must read (29 px: 20 arcmin character height at
+  /// 70 cm on a 10-inch 1024 x 768 tablet; docs/display.md)
+  double text_px = 29.0;
 };
 
 DisplayConfig load_display_config(const app::LaunchOptions& options);
+/// What the configuration sets of the view rules, and the page's /api/layout document.
+ViewOptions view_options(const DisplayConfig& config);
+nlohmann::ordered_json page_layout_json(const Layout& layout, const DisplayConfig& config);
 
 class DisplayNode : public app::Application {
  public:
@@ -72,6 +82,7 @@ class DisplayNode : public app::Application {
   std::ofstream record_;
   std::string selected_;  ///< robot shown (run() thread)
   std::map<std::string, dds::Clock::time_point> instruction_rx_, joystick_rx_;  // per robot
+  std::map<std::string, dds::Clock::time_point> status_rx_;  // per service
   struct TopicStats {
     std::uint64_t samples = 0;
     std::optional<dds::Clock::time_point> last;

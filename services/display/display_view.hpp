@@ -66,6 +66,13 @@ struct ViewOptions {
   /// What the operator calls the robot's tool point in "until the <tool> is at ..." (the robot
   /// description has no word for it), e.g. "bucket".
   std::string tool_name = "tool";
+  /// [s] a service whose last status is older is gone (its status comes every
+  /// status_period_ms, 1 s by default); a service that says "stopping" is gone at once.
+  double service_timeout = 1.5;
+  /// [s] with no instruction for this long guidance is offline, not just paused.
+  double offline_after = 2.0;
+  /// Status name of the policy server whose instructions are shown (its `name:`).
+  std::string policy_service = "policy_server";
   static constexpr double kMinTolerance = 0.05;
 };
 
@@ -136,6 +143,39 @@ struct Frame {
   std::string plan_event;                ///< why the instruction last changed ("arrived", ...)
   bool stale() const { return instruction_stale || joystick_stale; }
 };
+
+/// The one connection state of the page (docs/display.md, "Connection state"): header, banner
+/// and footer all show this.
+///   live      fresh instruction with status ok: guidance on screen;
+///   stale     guidance paused: the instruction (or the joystick input) is late, or the policy
+///             server says the robot's state is late or bad;
+///   offline   no guidance: no instruction for offline_after, or the policy server is gone;
+///   no_policy the policy server runs but has no policy or no task to instruct with.
+enum class Connection { kLive, kStale, kOffline, kNoPolicy };
+const char* to_string(Connection c);
+
+/// A service as the display last heard of it: its status name, state and the age [s] of its
+/// last status.
+struct ServiceSeen {
+  std::string name;
+  std::string state;  ///< "starting", "running", "degraded", "stopping"
+  double age = 0.0;
+};
+/// Stopped (said "stopping") or silent for longer than service_timeout.
+bool service_gone(const ServiceSeen& s, const ViewOptions& options);
+
+struct ConnectionView {
+  Connection state = Connection::kOffline;
+  std::string label;   ///< header badge: "GUIDANCE LIVE", "GUIDANCE PAUSED", ...
+  std::string advice;  ///< plain words for the operator; "" when live
+  std::string why;     ///< what the display sees: "no instruction for 0.30 s"
+};
+/// From the frame's ages and status and the policy server's liveliness (its status).
+ConnectionView connection_view(const Frame& frame, const std::vector<ServiceSeen>& services,
+                               const ViewOptions& options);
+nlohmann::ordered_json connection_json(const ConnectionView& c);
+/// The offline advice, also shown by the page when the display service itself is unreachable.
+const char* offline_advice();
 
 /// Operator's joint fractions (velocity / max velocity) from a joystick sample, read in the
 /// sample's own pattern when the robot has it, else in the layout's pattern.

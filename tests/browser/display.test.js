@@ -3,7 +3,7 @@
 // Debian Chromium (playwright-core, executablePath /usr/bin/chromium); coteach-display-feeder
 // publishes instructions and joystick samples over loopback DDS. One case per run:
 //
-//   node display.test.js --case bars|circles|none|stale|reconnect|rate|input --domain N
+//   node display.test.js --case bars|circles|none|stale|reconnect|rate|input|layout|connection --domain N
 //        --display EXE --feeder EXE --robot excavator.yaml --out DIR [--docs-images DIR]
 //
 // Screenshots go to --out; with COTEACH_UPDATE_DOCS_IMAGES=1 the mode screenshots are also
@@ -232,7 +232,9 @@ async function plan(page) {
     const track = b.querySelector('.progress-track');
     const fill = b.querySelector('.progress-fill').getBoundingClientRect();
     return {
-      visible: getComputedStyle(p).display !== 'none' && r.width > 0 && r.height > 0,
+      // Hidden keeps its box (visibility: hidden), so nothing moves when it appears.
+      visible: getComputedStyle(p).display !== 'none' && getComputedStyle(p).visibility !== 'hidden' &&
+               r.width > 0 && r.height > 0,
       until: document.getElementById('until').textContent,
       then: getComputedStyle(then).display !== 'none' ? then.textContent : null,
       bar: byRole === 1 && getComputedStyle(b).display !== 'none' && track.clientWidth > 0,
@@ -332,7 +334,8 @@ async function livePage(ctx, display, query = '') {
   const page = ctx.pages()[0] || await ctx.newPage();
   page.on('pageerror', (e) => pageErrors.push(e.message));
   await page.goto(display.url + query);
-  await page.waitForSelector('#conn[data-state="live"]', { timeout: 10000 });
+  await page.waitForFunction(() => window.coteachStats && window.coteachStats.frames > 0,
+                             null, { timeout: 10000 });
   return page;
 }
 const pageStats = (page) => page.evaluate(() => ({ ...window.coteachStats }));
@@ -456,10 +459,12 @@ cases.none = async ({ ctx, feeder }) => {
   await feeder.joystick(JOY_WRONG_BOOM);
   const page = await livePage(ctx, display);
   check(await page.evaluate(() => document.body.dataset.mode) === 'none', 'none mode from config');
-  await until(async () => await page.textContent('#policy') === 'v7', 3000, 'header shows policy');
+  await until(async () => await page.textContent('#conn') === '● GUIDANCE LIVE', 3000, 'live');
+  // Nothing that changes with the policy: no policy version, no subgoal number.
+  check(await page.isHidden('#policy') && await page.isHidden('#subgoal'), 'no policy cues in none');
   check(await page.isHidden('#bars') && await page.isHidden('#circles'), 'no bars, no circles');
   check(!(await plan(page)).visible, 'no plan line in none mode');
-  check(await page.textContent('#conn') === '● LIVE', 'connection state shown');
+  check(await page.textContent('#conn') === '● GUIDANCE LIVE', 'connection state shown');
   await until(async () => !(await staleShown(page)), 2000, 'no stale banner while fed');
   await screenshot(ctx, page, 'none', { foreground: 0.02 });
   // The guidance area itself is blank: one colour only.
@@ -525,9 +530,10 @@ cases.reconnect = async ({ ctx, feeder }) => {
   const took = Date.now() - t0;
   log(`display stopped with an open event stream in ${took} ms, exit ${code}`);
   check(code === 0 && took < 2000, `clean stop within 2 s (exit ${code}, ${took} ms)`);
-  await until(async () => (await page.getAttribute('#conn', 'data-state')) === 'reconnecting', 3000,
-              'page shows reconnecting');
-  check(/RECONNECTING/.test(await page.textContent('#conn')), 'reconnecting in words');
+  await until(async () => (await page.getAttribute('#conn', 'data-state')) === 'offline', 3000,
+              'page shows guidance offline');
+  check(/GUIDANCE OFFLINE/.test(await page.textContent('#conn')), 'offline in words');
+  check(/continue on your own/.test(await page.textContent('#stale')), 'banner says what to do');
   await until(() => staleShown(page), 2000, 'stale banner while disconnected');
   check(/no updates from the display service/.test(await page.textContent('#stale')), 'banner says why');
   const before = await pageStats(page);
@@ -541,6 +547,160 @@ cases.reconnect = async ({ ctx, feeder }) => {
   const after = await pageStats(page);
   check(after.opened > before.opened && after.frames > before.frames, 'new stream, new frames');
   check((await bar(page, 'right', 'y')).state === 'match', 'guidance back after reconnect');
+  return display;
+};
+
+// Tablet and phone sizes: every instruction on screen without scrolling, text at the size asked
+// for, and a new instruction moves nothing (docs/display.md, "Layout").
+const SIZES = [[1024, 768], [1280, 800], [800, 1280], [390, 844]];
+// Swing right 50 % (left stick x) and bucket dump 55 % (right stick x): one active axis a stick.
+const INSTRUCTION_BOTH = {
+  ...INSTRUCTION, instructed: '1221',
+  joints: [{ joint: 'swing', direction: 1, magnitude: 0.4 }, { joint: 'boom', direction: 0, magnitude: 0 },
+           { joint: 'arm', direction: 0, magnitude: 0 }, { joint: 'bucket', direction: 1, magnitude: 0.66 }],
+};
+async function geometry(page) {
+  return page.evaluate(() => {
+    const r = (e) => { const b = e.getBoundingClientRect(); return [b.left, b.top, b.right, b.bottom]; };
+    // Inside the window and clear of the header and the footer.
+    const top = document.getElementById('header').getBoundingClientRect().bottom;
+    const bottom = document.getElementById('footer').getBoundingClientRect().top;
+    const inside = (b) => b[0] >= -0.5 && b[1] >= top - 0.5 && b[2] <= innerWidth + 0.5 && b[3] <= bottom + 0.5;
+    const tracks = Array.from(document.querySelectorAll('#bars .track')).map((t) => ({
+      id: t.dataset.stick + '.' + t.dataset.axis, desired: Number(t.dataset.desired || 0), box: r(t) }));
+    const readouts = Array.from(document.querySelectorAll('#bars .readout')).map((e) => ({
+      id: e.dataset.stick + '.' + e.dataset.axis, text: e.textContent, box: r(e),
+      font: parseFloat(getComputedStyle(e).fontSize) }));
+    const circles = Array.from(document.querySelectorAll('#circles .circle')).map((c) => r(c));
+    return { tracks, readouts, circles, plan: r(document.getElementById('plan')),
+             header: document.getElementById('header').offsetHeight,
+             scrollWidth: document.documentElement.scrollWidth, innerWidth, innerHeight,
+             insideAll: [...tracks.map((t) => t.box), ...readouts.map((x) => x.box)].every(inside),
+             activeInside: tracks.filter((t) => Math.abs(t.desired) > 0.05).every((t) => inside(t.box)),
+             circlesInside: circles.every(inside), planInside: inside(r(document.getElementById('plan'))),
+             fitted: window.coteachStats.fitted };
+  });
+}
+
+cases.layout = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\ntool_name: bucket\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION_BOTH);
+  await feeder.joystick(JOY_WRONG_BOOM);
+  const page = await livePage(ctx, display);
+  for (const [w, h] of SIZES) {
+    await page.setViewportSize({ width: w, height: h });
+    await page.evaluate(() => window.dispatchEvent(new Event('resize')));
+    await feeder.instruction(INSTRUCTION_BOTH);
+    await until(async () => /bucket dump 55 %/.test(await page.textContent('#bars')), 3000, 'bucket advice');
+    await sleep(150);
+    const g = await geometry(page);
+    log(`${w}x${h}: cross ${g.fitted.size} px, header ${g.header} px, readout font ` +
+        `${g.readouts[0].font} px, scroll width ${g.scrollWidth}`);
+    await screenshot(ctx, page, `layout-${w}x${h}`, { red: 50 });
+    check(g.scrollWidth <= w, `${w}x${h}: nothing off the side (scroll width ${g.scrollWidth})`);
+    check(g.activeInside, `${w}x${h}: every active bar inside the window`);
+    check(g.insideAll, `${w}x${h}: every bar and readout inside the window: ` + JSON.stringify(g.readouts.map((x) => x.box)));
+    check(g.planInside, `${w}x${h}: the until line inside the window`);
+    const minFont = w < 600 ? 20 : 29;
+    check(g.readouts.every((x) => x.font >= minFont - 0.01), `${w}x${h}: readouts at >= ${minFont} px`);
+    if (w >= 1024) check(g.header <= 72, `${w}x${h}: header in one row (${g.header} px)`);
+    // A different instruction moves nothing.
+    await feeder.instruction(INSTRUCTION);
+    await until(async () => /boom up 60 %/.test(await page.textContent('#bars')), 3000, 'boom advice');
+    await sleep(150);
+    const g2 = await geometry(page);
+    const moved = g.readouts.map((x, i) => [x.id, x.box, g2.readouts[i].box])
+        .filter(([, a, b]) => a.some((v, k) => Math.abs(v - b[k]) > 1));
+    check(moved.length === 0, `${w}x${h}: a new instruction moved ` + JSON.stringify(moved));
+    check(g.plan.every((v, k) => Math.abs(v - g2.plan[k]) <= 1), `${w}x${h}: the until line stayed put`);
+    // Circles: both inside the window.
+    await page.keyboard.press('2');
+    await sleep(150);
+    const gc = await geometry(page);
+    check(await page.evaluate(() => document.body.dataset.mode) === 'circles', 'key 2: circles');
+    check(gc.circles.length === 2 && gc.circlesInside, `${w}x${h}: both circles inside the window`);
+    await page.keyboard.press('1');
+    await sleep(100);
+  }
+  return display;
+};
+
+// One connection state (docs/display.md, "Connection state"): header badge, banner and footer
+// agree; a killed policy server is shown gone within 2 s, a stopped one at once; the banner
+// says what to do, moves nothing and is announced once per change.
+cases.connection = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\ntool_name: bucket\n');
+  await feeder.send('wait-matched');
+  await feeder.send('service policy_server running');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_ALL_RIGHT);
+  const page = await livePage(ctx, display);
+  await page.evaluate(() => {  // count what a screen reader would be told
+    window.spoken = [];
+    new MutationObserver(() => window.spoken.push(document.getElementById('announce').textContent))
+        .observe(document.getElementById('announce'), { childList: true, characterData: true, subtree: true });
+  });
+  const state = () => page.getAttribute('#conn', 'data-state');
+  await until(async () => (await state()) === 'live', 3000, 'live');
+  await until(async () => /policy_server running/.test(await page.textContent('#services')), 3000,
+              'footer lists the policy server');
+  const before = await geometry(page);
+  // kill -9: no more status, no more instructions.
+  await feeder.send('service policy_server silent');
+  await feeder.send('pause instruction');
+  const t0 = Date.now();
+  await until(async () => (await state()) === 'offline', 4000, 'offline after the server died');
+  const offlineAt = Date.now() - t0;
+  await until(async () => /policy_server gone/.test(await page.textContent('#services')), 3000,
+              'footer: policy server gone');
+  const goneAt = Date.now() - t0;
+  log(`killed policy server: offline after ${offlineAt} ms, shown gone after ${goneAt} ms`);
+  check(goneAt <= 2000, `gone within 2 s (${goneAt} ms)`);
+  const banner = await page.textContent('#stale');
+  check(/GUIDANCE OFFLINE/.test(await page.textContent('#conn')), 'badge says offline');
+  check(/continue on your own, the machine is yours/.test(banner), 'banner says what to do: ' + banner);
+  check(/Guidance: guidance offline/.test(await page.textContent('#footer')), 'footer agrees');
+  check(await page.textContent('#policy') === '–' && await page.textContent('#subgoal') === '–',
+        'no stale policy or subgoal in the header');
+  const during = await geometry(page);
+  const moved = before.readouts.filter((x, i) => x.box.some((v, k) => Math.abs(v - during.readouts[i].box[k]) > 1));
+  check(moved.length === 0, 'the banner moved nothing: ' + JSON.stringify(moved));
+  await screenshot(ctx, page, 'offline', {});
+  await sleep(1000);  // the banner's "for N s" changes; the announcement does not repeat
+  // Back: live again.
+  await feeder.send('service policy_server running');
+  await feeder.send('resume instruction');
+  const t1 = Date.now();
+  await until(async () => (await state()) === 'live', 3000, 'live again');
+  log(`live again ${Date.now() - t1} ms after status and instructions resumed`);
+  check(await staleShown(page) === false, 'banner gone');
+  // A clean stop (SIGTERM): "stopping" is gone at once.
+  await feeder.send('service policy_server stopping');
+  const t2 = Date.now();
+  await until(async () => (await state()) === 'offline', 2000, 'offline at a clean stop');
+  log(`stopped policy server: offline after ${Date.now() - t2} ms`);
+  check(/policy server has stopped/.test(await page.textContent('#stale')), 'banner says why');
+  check(/policy_server stopped/.test(await page.textContent('#services')), 'footer: stopped');
+  // No policy: the server runs but has nothing to instruct with.
+  await feeder.send('service policy_server running');
+  await feeder.instruction({ ...INSTRUCTION, status: 'no-policy' });
+  await until(async () => (await state()) === 'no_policy', 3000, 'no policy');
+  check(/NO GUIDANCE LOADED/.test(await page.textContent('#conn')), 'badge: no guidance loaded');
+  check(/operate as usual/.test(await page.textContent('#stale')), 'banner: operate as usual');
+  const spoken = await page.evaluate(() => window.spoken);
+  log('announced: ' + JSON.stringify(spoken));
+  const changes = spoken.filter((t, i) => i === 0 || t !== spoken[i - 1]);
+  check(spoken.length === changes.length, 'each announcement once: ' + JSON.stringify(spoken));
+  // In order (a pause may come first while the server's last status ages; live may show between
+  // the server's return and the no-policy instruction): offline, live, offline, no policy.
+  let at = 0;
+  for (const want of [/OFFLINE/, /LIVE/, /OFFLINE/, /NO GUIDANCE/]) {
+    while (at < spoken.length && !want.test(spoken[at])) at++;
+    check(at < spoken.length, `announced ${want} in order: ` + JSON.stringify(spoken));
+    at++;
+  }
+  check(spoken.length <= 6, 'no extra announcements: ' + JSON.stringify(spoken));
   return display;
 };
 

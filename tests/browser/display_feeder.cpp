@@ -12,6 +12,10 @@
 //                        "deflection": -0.5}, ...]}
 //   pause [instruction|joystick]   stop publishing that topic (both without an argument)
 //   resume [instruction|joystick]
+//   service NAME running|stopping|silent
+//                        a ServiceStatus for NAME: running = published every 0.5 s from now on
+//                        (as a service does), stopping = published once (a clean stop), silent
+//                        = no longer published (a killed service)
 //   wait-matched         until a reader matched each writer (bounded 10 s)
 //   quit
 //
@@ -27,6 +31,7 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -35,6 +40,7 @@
 #include "coteach/dds/qos.hpp"
 #include "coteach/dds/topics.hpp"
 #include "coteach/msg/InstructionPubSubTypes.h"
+#include "coteach/msg/StatusPubSubTypes.h"
 
 namespace coteach::test {
 namespace {
@@ -157,12 +163,16 @@ int feeder_main(int argc, char** argv) {
       *participant, dds::topics::kInstruction);
   auto joy_out = std::make_unique<dds::Writer<msg::JoystickInputPubSubType>>(
       *participant, dds::topics::kJoystick);
+  auto status_out = std::make_unique<dds::Writer<msg::ServiceStatusPubSubType>>(
+      *participant, dds::topics::kStatus);
   std::unique_ptr<dds::Reader<msg::JoystickInputPubSubType>> joy_in;
   if (echo) {
     joy_in = std::make_unique<dds::Reader<msg::JoystickInputPubSubType>>(
         *participant, dds::topics::kJoystick, 256);
   }
 
+  std::map<std::string, msg::ServiceStatus> alive;  // published every 0.5 s
+  auto next_status = dds::Clock::now();
   std::optional<msg::Instruction> instruction;
   std::optional<msg::JoystickInput> joystick;
   bool send_instruction = true, send_joystick = true;
@@ -191,6 +201,27 @@ int feeder_main(int argc, char** argv) {
         const bool on = cmd == "resume";
         if (arg.empty() || arg == "instruction") send_instruction = on;
         if (arg.empty() || arg == "joystick") send_joystick = on;
+      } else if (cmd == "service") {
+        const auto sp = arg.find(' ');
+        const std::string name = arg.substr(0, sp);
+        const std::string state = sp == std::string::npos ? "" : arg.substr(sp + 1);
+        msg::ServiceStatus st;
+        st.name(name);
+        st.host("feeder");
+        if (state == "running") {
+          st.state(msg::SERVICE_RUNNING);
+          alive[name] = st;
+          status_out->write(st);
+        } else if (state == "stopping") {
+          st.state(msg::SERVICE_STOPPING);
+          alive.erase(name);
+          status_out->write(st);
+        } else if (state == "silent") {
+          alive.erase(name);
+        } else {
+          say("error service state must be running, stopping or silent");
+          return true;
+        }
       } else if (cmd == "wait-matched") {
         const bool ok = ins_out->wait_for_matched(1, 10s) && joy_out->wait_for_matched(1, 10s);
         if (!ok) {
@@ -238,6 +269,10 @@ int feeder_main(int argc, char** argv) {
                                             {"axes", axes}}.dump());
       }
     }
+    if (dds::Clock::now() >= next_status) {
+      for (const auto& [name, st] : alive) status_out->write(st);
+      next_status = dds::Clock::now() + 500ms;
+    }
     if (dds::Clock::now() >= next) {
       const double now = app::wall_time();
       if (instruction && send_instruction) {
@@ -255,6 +290,7 @@ int feeder_main(int argc, char** argv) {
     }
   }
   joy_in.reset();
+  status_out.reset();
   ins_out.reset();
   joy_out.reset();
   participant.reset();

@@ -242,6 +242,62 @@ TEST_F(DisplayView, StaleAfterSilenceAndNoAdviceWithoutAFreshOkInstruction) {
   EXPECT_NEAR(*f.axes[axis("right", "y")].actual, -0.6, 1e-12);
 }
 
+// One connection state (docs/display.md, "Connection state"), in the order the rules apply:
+// the policy server gone, no instruction for offline_after, a late instruction, no policy, a
+// late joystick, live.
+TEST_F(DisplayView, OneConnectionStateFromAgesStatusAndThePolicyServer) {
+  const msg::Instruction ins = boom_up_arm_in();
+  const msg::JoystickInput j = sticks({stick("right", "y", -0.6)});
+  const std::vector<ServiceSeen> running = {{"policy_server", "running", 0.4}};
+  const auto state = [&](const Frame& f, const std::vector<ServiceSeen>& s) {
+    return connection_view(f, s, options_);
+  };
+  ConnectionView c = state(frame(&ins, &j), running);
+  EXPECT_EQ(c.state, Connection::kLive);
+  EXPECT_EQ(c.label, "GUIDANCE LIVE");
+  EXPECT_EQ(c.advice, "");
+  // Gone: silent past service_timeout (1.5 s) or stopping, even while instructions are fresh.
+  c = state(frame(&ins, &j), {{"policy_server", "running", 1.6}});
+  EXPECT_EQ(c.state, Connection::kOffline);
+  EXPECT_EQ(c.why, "no word from the policy server for 1.6 s");
+  EXPECT_NE(c.advice.find("continue on your own, the machine is yours"), std::string::npos);
+  c = state(frame(&ins, &j), {{"policy_server", "stopping", 0.1}});
+  EXPECT_EQ(c.state, Connection::kOffline);
+  EXPECT_EQ(c.why, "the policy server has stopped");
+  // Other services do not decide; a policy server never heard of is not "gone".
+  EXPECT_EQ(state(frame(&ins, &j), {{"trainer", "stopping", 9.0}}).state, Connection::kLive);
+  EXPECT_EQ(state(frame(&ins, &j), {}).state, Connection::kLive);
+  // Instruction ages: paused past stale_after (0.12 s), offline past offline_after (2 s).
+  c = state(frame(&ins, &j, 0.3, 0.3), running);
+  EXPECT_EQ(c.state, Connection::kStale);
+  EXPECT_EQ(c.label, "GUIDANCE PAUSED");
+  EXPECT_EQ(c.why, "no instruction for 0.3 s, no joystick input for 0.3 s");
+  c = state(frame(&ins, &j, 2.5), running);
+  EXPECT_EQ(c.state, Connection::kOffline);
+  EXPECT_EQ(c.why, "no instruction for 2.5 s");
+  c = state(frame(nullptr, &j), running);
+  EXPECT_EQ(c.state, Connection::kOffline);
+  EXPECT_EQ(c.why, "no instruction received yet");
+  // Status: no policy / no task, or the robot's state late or bad (paused).
+  msg::Instruction no_policy = ins;
+  no_policy.status(msg::INSTRUCTION_NO_POLICY);
+  c = state(frame(&no_policy, &j), running);
+  EXPECT_EQ(c.state, Connection::kNoPolicy);
+  EXPECT_EQ(c.label, "NO GUIDANCE LOADED");
+  EXPECT_EQ(c.why, "no policy yet");
+  msg::Instruction lost = ins;
+  lost.status(msg::INSTRUCTION_STALE_STATE);
+  EXPECT_EQ(state(frame(&lost, &j), running).state, Connection::kStale);
+  // Only the joystick late: the advice stays, the page says it cannot check the moves.
+  c = state(frame(&ins, &j, 0.01, 0.5), running);
+  EXPECT_EQ(c.state, Connection::kStale);
+  EXPECT_EQ(c.label, "JOYSTICK NOT READ");
+  EXPECT_EQ(c.why, "no joystick input for 0.5 s");
+  const nlohmann::ordered_json js = connection_json(c);
+  EXPECT_EQ(js["state"], "stale");
+  EXPECT_EQ(js["label"], "JOYSTICK NOT READ");
+}
+
 TEST_F(DisplayView, JoystickInAnotherPatternIsReadInItsOwn) {
   const msg::Instruction ins = boom_up_arm_in();
   // SAE: left y drives the boom (sign -1). Pulling it (-0.6) is boom up, which the ISO display
@@ -418,6 +474,14 @@ TEST(DisplayConfig, ExampleAndDefaults) {
   const DisplayConfig d = load_display_config(minimal);
   EXPECT_EQ(d.http.bind, "127.0.0.1");
   EXPECT_EQ(d.tool_name, "tool");
+  EXPECT_EQ(d.service_timeout_ms, 1500);
+  EXPECT_EQ(d.offline_after_ms, 2000);
+  EXPECT_EQ(d.policy_service, "policy_server");
+  EXPECT_EQ(d.text_px, 29.0);
+  const Layout layout = make_layout(io::load_robot(d.robot), "iso");
+  const nlohmann::ordered_json page = page_layout_json(layout, d);
+  EXPECT_EQ(page["text_px"], 29.0);
+  EXPECT_EQ(page["offline_advice"], offline_advice());
 }
 
 TEST(DisplayConfig, BadValuesNameFileLineAndField) {
@@ -440,6 +504,11 @@ TEST(DisplayConfig, BadValuesNameFileLineAndField) {
   EXPECT_NE(error_of("match_band: 0\n").find("field 'match_band'"), std::string::npos);
   EXPECT_NE(error_of("stale_period: 3\n").find("stale_period"), std::string::npos);  // typo
   EXPECT_NE(error_of("tool_name: \"\"\n").find("field 'tool_name'"), std::string::npos);
+  EXPECT_NE(error_of("service_timeout_ms: 50\n").find("field 'service_timeout_ms'"),
+            std::string::npos);
+  EXPECT_NE(error_of("offline_after_ms: 0\n").find("field 'offline_after_ms'"), std::string::npos);
+  EXPECT_NE(error_of("text_px: 8\n").find("field 'text_px'"), std::string::npos);
+  EXPECT_NE(error_of("policy_service: \"\"\n").find("field 'policy_service'"), std::string::npos);
 }
 
 }  // namespace

@@ -14,7 +14,8 @@
   // Measurements for tests and for the curious: window.coteachStats.
   const stats = window.coteachStats = {
     frames: 0, opened: 0, errors: 0, connected: false, rateHz: 0, lastSeq: 0, mode: null,
-    lastFrameAt: 0, posted: 0, postErrors: 0, layoutLoads: 0,
+    lastFrameAt: 0, posted: 0, postErrors: 0, layoutLoads: 0, announcements: 0,
+    connection: null, fitted: null,
   };
   const arrivals = [];  // performance.now() of frames in the last 2 s
 
@@ -49,12 +50,19 @@
       p.set('mode', m);
       window.history.replaceState(null, '', '?' + p.toString());
     }
+    fit();
     render();
   }
   for (const b of document.querySelectorAll('#modes button')) {
     b.addEventListener('click', () => setMode(b.dataset.mode, true));
   }
   if (params.get('buttons') === '0') document.body.classList.add('no-buttons');
+  // Keys 1, 2, 3 choose the mode (unless the switch is hidden).
+  window.addEventListener('keydown', (e) => {
+    if (e.altKey || e.ctrlKey || e.metaKey || document.body.classList.contains('no-buttons')) return;
+    const i = ['Digit1', 'Digit2', 'Digit3'].indexOf(e.code);
+    if (i >= 0) { setMode(MODES[i], true); e.preventDefault(); }
+  });
 
   // ---- layout: one cross per stick, one row per joint on no stick --------------------------
   function build() {
@@ -68,7 +76,9 @@
       sec.dataset.stick = stick.name;
       make('h2', '', sec, stick.name.toUpperCase() + ' STICK');
       const cross = make('div', 'cross', sec);
-      const pad = make('div', 'pad');
+      const top = make('div', 'end top', cross);
+      const pad = make('div', 'pad', cross);
+      const bottom = make('div', 'end bottom', cross);
       const readouts = make('div', 'readouts', sec);
       for (const ai of stick.axes) {
         const a = layout.axes[ai];
@@ -79,19 +89,18 @@
         const fill = make('div', 'fill', track);
         const op = make('div', 'op', track);
         if (a.axis === 'y') {
-          make('div', 'end top', cross, a.positive_words);
-          make('div', 'end bottom', cross, a.negative_words);
+          text(top, a.positive_words);
+          text(bottom, a.negative_words);
         } else {
-          make('div', 'end right', cross, a.positive_words);
-          make('div', 'end left', cross, a.negative_words);
+          make('div', 'end right', pad, a.positive_words);
+          make('div', 'end left', pad, a.negative_words);
         }
         const r = make('div', 'readout', readouts);
         r.dataset.stick = a.stick;
         r.dataset.axis = a.axis;
-        els.axes[ai] = { a, track, fill, op, readout: r, vertical: a.axis === 'y' };
+        els.axes[ai] = { a, track, fill, op, readout: r, vertical: a.axis === 'y', section: sec };
       }
       make('div', 'knob', pad);
-      cross.appendChild(pad);
 
       const box = make('div', 'circle-box', circles);
       const c = make('div', 'circle', box);
@@ -132,8 +141,89 @@
     layout = JSON.parse(t);
     build();
     if (mode === null) setMode(params.get('mode') || layout.mode, false);
+    else fit();
     setupInput();
   }
+
+
+  // ---- fitting the window: every stick and what it says, without scrolling ----------------
+  // The crosses (bars) or circles are sized so that all sticks stand side by side inside the
+  // window, with each readout's height reserved for its longest text, so a new instruction
+  // never moves anything. Runs when the layout, the mode or the window size changes.
+  const CROSS = [110, 420];
+  const CIRCLE = [90, 300];
+  function px(name, v) { document.documentElement.style.setProperty(name, Math.round(v) + 'px'); }
+  function longest(a) {
+    const w = a.positive_words.length >= a.negative_words.length ? a.positive_words : a.negative_words;
+    return ['Do: ' + w + ' 100 % — you: ' + w + ' 100 %', '✗ ADJUST'];
+  }
+  function reserveReadouts() {
+    for (const e of els.axes) {
+      if (!e) continue;
+      const keep = Array.from(e.readout.childNodes);
+      e.readout.style.minHeight = '';
+      const [line, mark] = longest(e.a);
+      e.readout.replaceChildren();
+      make('span', 'text', e.readout, line);
+      make('span', 'mark', e.readout, mark);
+      e.readout.style.minHeight = Math.ceil(e.readout.getBoundingClientRect().height) + 'px';
+      e.readout.replaceChildren(...keep);
+    }
+  }
+  // The plan line's height, reserved for a long "until ... then ..." (tool and object names as
+  // the robot's, object names up to 12 letters).
+  function reservePlan() {
+    const plan = $('plan');
+    const keep = [$('until').textContent, $('then').textContent, plan.hidden, $('progress').hidden];
+    plan.style.minHeight = '';
+    plan.hidden = false;
+    $('progress').hidden = false;
+    const words = layout.axes.map((a) => longest(a)[0].split(' — ')[0].slice(4).replace(' 100 %', ''));
+    words.sort((x, y) => y.length - x.length);
+    text($('until'), 'Until the ' + (layout.tool_name || 'tool') + ' is at the ' + 'x'.repeat(12) +
+                     ' target — 0.00 m to go');
+    text($('then'), 'then: ' + words.slice(0, 2).join(', '));
+    plan.style.minHeight = Math.ceil(plan.getBoundingClientRect().height) + 'px';
+    text($('until'), keep[0]);
+    text($('then'), keep[1]);
+    plan.hidden = keep[2];
+    $('progress').hidden = keep[3];
+  }
+
+  function fit() {
+    if (!layout || mode === null || mode === 'none') return;
+    // Phones are held at about half a tablet's distance: the same angle takes 0.7 of the size.
+    const textPx = (layout.text_px || 29) * (window.innerWidth < 600 ? 0.7 : 1);
+    document.documentElement.style.setProperty('--text', textPx + 'px');
+    const main = $('guidance');
+    const ms = getComputedStyle(main);
+    const width = main.clientWidth - parseFloat(ms.paddingLeft) - parseFloat(ms.paddingRight);
+    const plan = $('plan');
+    reservePlan();
+    const planH = getComputedStyle(plan).display === 'none' ? 0 : plan.offsetHeight + 6;
+    const height = window.innerHeight - $('header').offsetHeight - $('footer').offsetHeight -
+                   parseFloat(ms.paddingTop) - parseFloat(ms.paddingBottom) - planH - 6;
+    const circles = mode === 'circles';
+    const view = $(circles ? 'circles' : 'bars');
+    const blocks = Array.from(view.children).filter((b) => !b.classList.contains('other'));
+    const n = Math.max(1, blocks.length);
+    const gap = parseFloat(getComputedStyle(view).columnGap) || 0;
+    const col = Math.floor((width - gap * (n - 1)) / n);
+    px('--col', col);
+    const [lo, hi] = circles ? CIRCLE : CROSS;
+    const name = circles ? '--circle' : '--cross';
+    let size = Math.min(hi, col);
+    for (let i = 0; i < 2; i++) {  // the labels' size follows the cross: settle in two passes
+      px(name, size);
+      if (!circles) reserveReadouts();
+      const extra = Math.max(...blocks.map((b) => b.offsetHeight)) - size;
+      size = Math.max(lo, Math.min(hi, col, height - extra));
+    }
+    px(name, size);
+    if (!circles) reserveReadouts();
+    stats.fitted = { mode, size: Math.round(size), col, width, height, text: textPx };
+  }
+  window.addEventListener('resize', () => fit());
 
   // ---- drawing --------------------------------------------------------------------------
   function place(el, vertical, v) {
@@ -214,41 +304,62 @@
 
   function fmtAge(a) { return a === null || a === undefined ? 'never' : a.toFixed(2) + ' s'; }
 
+  // ---- the connection state: the service derives it (frame.connection); the page adds only
+  // what the service cannot know, that no frames arrive from it.
+  function connection(linked) {
+    if (linked && frame.connection) return frame.connection;
+    if (frame === null && stats.errors === 0) {
+      return { state: 'connecting', label: 'CONNECTING…', advice: '', why: '' };
+    }
+    return { state: 'offline', label: 'GUIDANCE OFFLINE', advice: layout.offline_advice || '',
+             why: 'no updates from the display service (reconnecting…)' };
+  }
+  let announced = '';
+  function announce(c) {  // once per change of state, for screen readers
+    const key = c.state + '|' + c.label;
+    if (key === announced) return;
+    announced = key;
+    stats.announcements++;
+    text($('announce'), c.label + (c.advice ? '. ' + c.advice : ''));
+  }
+
   function render() {
     if (!layout) return;
     const f = frame;
-    const live = stats.connected && f !== null && performance.now() - stats.lastFrameAt < 1000;
-    text($('policy'), f && f.policy_version ? 'v' + f.policy_version : '–');
-    text($('subgoal'), f && f.subgoal >= 0 ? String(f.subgoal) : '–');
+    const linked = stats.connected && f !== null && performance.now() - stats.lastFrameAt < 1000;
+    const c = connection(linked);
+    stats.connection = c.state;
+    const live = c.state === 'live';
+    const conn = $('conn');
+    conn.dataset.state = c.state;
+    text(conn, (live ? '● ' : c.state === 'connecting' ? '' : '⚠ ') + c.label);
+    announce(c);
+    // Values that belong to live guidance only: a dash otherwise.
+    text($('policy'), live && f.policy_version ? 'v' + f.policy_version : '–');
+    text($('subgoal'), live && f.subgoal >= 0 ? String(f.subgoal) : '–');
     text($('robot'), f && f.robot_id ? f.robot_id : '–');
 
-    const why = [];
-    if (!live) why.push('no updates from the display service');
-    else {
-      if (f.instruction_stale) {
-        why.push(f.instruction_age === null ? 'no instruction received'
-                                            : 'no instruction for ' + fmtAge(f.instruction_age));
-      }
-      if (f.joystick_stale) {
-        why.push(f.joystick_age === null ? 'no joystick input received'
-                                         : 'no joystick input for ' + fmtAge(f.joystick_age));
-      }
-    }
-    const stale = why.length > 0;
-    $('stale').hidden = !stale;
-    text($('stale-why'), '— ' + why.join(', '));
-    document.body.classList.toggle('stale', stale);
-    const advice = live && f.guidance;
-    const statusLine = live && !f.guidance && f.status_text ? f.status_text : '';
-    $('status').hidden = statusLine === '' || mode === 'none';
-    text($('status'), cap(statusLine));
+    const banner = $('stale');
+    const shown = !live && c.state !== 'connecting';
+    banner.hidden = !shown;
+    banner.dataset.state = c.state;
+    text($('stale-head'), shown ? c.advice || c.label : '');
+    text($('stale-advice'), '');
+    text($('stale-why'), shown && c.why ? '(' + c.why + ')' : '');
+    document.body.classList.toggle('stale', !live);
+    // Advice only while the state allows it (a late joystick still shows the advice).
+    const advice = linked && f.guidance && (live || c.state === 'stale');
 
     const dead = layout.deadzone || 0;
     els.axes.forEach((e, i) => {
       if (!e) return;
-      const view = live && f.axes[i] ? f.axes[i] : { desired: null, actual: null, matched: false };
+      const view = linked && f.axes[i] ? f.axes[i] : { desired: null, actual: null, matched: false };
       drawAxis(e, view, advice, dead);
     });
+    for (const sec of document.querySelectorAll('#bars .stick')) sec.classList.remove('active');
+    for (const e of els.axes) {
+      if (e && e.section && e.fill.classList.contains('on')) e.section.classList.add('active');
+    }
     drawPlan(advice ? f : null);
     els.sticks.forEach((e, i) => {
       const s = advice && f.sticks[i] ? f.sticks[i].state : 'none';
@@ -257,20 +368,19 @@
       text(e.word, STICK_WORDS[s][1]);
     });
 
+    text($('guidance-state'), 'Guidance: ' + c.label.toLowerCase());
     if (f) {
       text($('ages'), 'Instruction: ' + fmtAge(f.instruction_age) + ' · Joystick: ' +
                       fmtAge(f.joystick_age) + ' · ' + stats.rateHz.toFixed(0) + ' updates/s');
-      text($('services'), f.services.length === 0 ? 'Services: none seen' :
-           'Services: ' + f.services.map((s) => s.name + ' ' + s.state).join(', '));
     }
+    text($('services'), !linked ? 'Services: unknown (no updates from the display service)' :
+         f.services.length === 0 ? 'Services: none seen' :
+         'Services: ' + f.services.map((s) => s.name + ' ' +
+             (s.gone ? (s.state === 'stopping' ? 'stopped' : 'gone (' + s.age.toFixed(1) + ' s)')
+                     : s.state)).join(', '));
   }
 
   // ---- connection -----------------------------------------------------------------------
-  function setConn(state, label) {
-    const c = $('conn');
-    c.dataset.state = state;
-    text(c, label);
-  }
 
   function onFrame(ev) {
     const now = performance.now();
@@ -282,10 +392,7 @@
     while (arrivals.length && now - arrivals[0] > 2000) arrivals.shift();
     stats.rateHz = arrivals.length > 1
         ? (arrivals.length - 1) * 1000 / (arrivals[arrivals.length - 1] - arrivals[0]) : 0;
-    if (!stats.connected) {
-      stats.connected = true;
-      setConn('live', '● LIVE');
-    }
+    stats.connected = true;
     render();
   }
 
@@ -293,8 +400,6 @@
   let retryTimer = null;
   function connect() {
     if (source) source.close();
-    setConn(stats.opened ? 'reconnecting' : 'connecting',
-            stats.opened ? '↻ RECONNECTING…' : 'CONNECTING…');
     source = new EventSource('events');
     source.onopen = () => {
       stats.opened++;
@@ -305,7 +410,6 @@
     source.onerror = () => {
       stats.errors++;
       stats.connected = false;
-      setConn('reconnecting', '↻ RECONNECTING…');
       render();
       // Reconnect every 0.5 s ourselves: the browser's own retry grows to seconds after a
       // refused connection and gives up on an HTTP error answer.
@@ -321,7 +425,6 @@
     const silent = performance.now() - stats.lastFrameAt;
     if (stats.connected && silent > 1000) {
       stats.connected = false;
-      setConn('reconnecting', '↻ RECONNECTING…');
       render();
     }
     if (source && source.readyState === EventSource.OPEN && stats.lastFrameAt > 0 && silent > 3000) {
@@ -396,7 +499,7 @@
   // ---- start ----------------------------------------------------------------------------
   function start() {
     loadLayout().then(connect).catch(() => {
-      setConn('reconnecting', '↻ RECONNECTING…');
+      stats.errors++;
       setTimeout(start, 1000);
     });
   }

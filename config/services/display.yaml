@@ -29,3 +29,7 @@ service_timeout_ms: 1500       # [ms] a service silent this long is shown gone (
 offline_after_ms: 2000         # [ms] no instruction this long: guidance offline, not paused
 policy_service: policy_server  # status name of the policy server whose instructions are shown
 text_px: 29                    # [CSS px] text the operator reads: 20 arcmin at 70 cm, 10" tablet
+magnitude_steps: [0.4, 0.7]    # deflection words: slow < 0.4 <= medium < 0.7 <= fast; [] = per cent
+low_confidence: 0.5            # advice below this confidence is shown as unsure ("Try:")
+escalate_after_s: 8            # [s] advice unheeded this long turns red (and beeps twice)
+audio_cue: false               # a tone when the advice changes (?audio=1 on the page)

@@ -48,6 +48,18 @@ DisplayConfig load_display_config(const app::LaunchOptions& options) {
   if (c.policy_service.empty()) m.fail("policy_service", "must not be empty");
   m.optional("text_px", c.text_px);
   if (!(c.text_px >= 12.0 && c.text_px <= 96.0)) m.fail("text_px", "must be in [12, 96]");
+  m.optional("magnitude_steps", c.magnitude_steps);
+  const auto& st = c.magnitude_steps;
+  if (!st.empty() && !(st.size() == 2 && st[0] > 0.0 && st[0] < st[1] && st[1] <= 1.0)) {
+    m.fail("magnitude_steps", "must be [] (per cent) or two steps 0 < a < b <= 1");
+  }
+  m.optional("low_confidence", c.low_confidence);
+  if (!(c.low_confidence >= 0.0 && c.low_confidence <= 1.0)) {
+    m.fail("low_confidence", "must be in [0, 1]");
+  }
+  m.optional("escalate_after_s", c.escalate_after_s);
+  if (!(c.escalate_after_s >= 1.0)) m.fail("escalate_after_s", "must be >= 1");
+  m.optional("audio_cue", c.audio_cue);
   m.check_file("robot", c.robot, "robot description");
   const RobotModel robot = io::load_robot(c.robot);
   if (robot.find_pattern(c.pattern) == nullptr) {
@@ -66,6 +78,9 @@ ViewOptions view_options(const DisplayConfig& c) {
   o.service_timeout = c.service_timeout_ms / 1000.0;
   o.offline_after = c.offline_after_ms / 1000.0;
   o.policy_service = c.policy_service;
+  o.magnitude_steps = c.magnitude_steps;
+  o.low_confidence = c.low_confidence;
+  o.escalate_after = c.escalate_after_s;
   return o;
 }
 
@@ -80,6 +95,7 @@ nlohmann::ordered_json page_layout_json(const Layout& layout, const DisplayConfi
   j["text_px"] = c.text_px;
   j["tool_name"] = c.tool_name;
   j["offline_advice"] = offline_advice();
+  j["audio_cue"] = c.audio_cue;
   return j;
 }
 

@@ -165,7 +165,8 @@ void DisplayNode::publish_frame(dds::Clock::time_point now) {
       in.joystick_age = seconds(now - joystick_rx_[selected_]);
     }
   }
-  const Frame f = compute_frame(layout_, in, view_options_);
+  Frame f = compute_frame(layout_, in, view_options_);
+  unheeded_.update(f, seconds(now.time_since_epoch()), view_options_);
   nlohmann::ordered_json j = frame_json(f);
   std::vector<ServiceSeen> seen;
   nlohmann::ordered_json services = nlohmann::ordered_json::array();

@@ -50,6 +50,11 @@ struct DisplayConfig {
   /// [CSS px] font size of what the operator must read (29 px: 20 arcmin character height at
   /// 70 cm on a 10-inch 1024 x 768 tablet; docs/display.md)
   double text_px = 29.0;
+  /// Deflection words: slow below the first, medium below the second, else fast; [] = per cent
+  std::vector<double> magnitude_steps = {0.4, 0.7};
+  double low_confidence = 0.5;  ///< advice below this confidence is shown as unsure
+  double escalate_after_s = 8.0;  ///< [s] advice unheeded this long is escalated
+  bool audio_cue = false;       ///< the page beeps on a new instruction (?audio=1|0 overrides)
 };
 
 DisplayConfig load_display_config(const app::LaunchOptions& options);
@@ -83,6 +88,7 @@ class DisplayNode : public app::Application {
   std::string selected_;  ///< robot shown (run() thread)
   std::map<std::string, dds::Clock::time_point> instruction_rx_, joystick_rx_;  // per robot
   std::map<std::string, dds::Clock::time_point> status_rx_;  // per service
+  Unheeded unheeded_;  // of the robot shown
   struct TopicStats {
     std::uint64_t samples = 0;
     std::optional<dds::Clock::time_point> last;

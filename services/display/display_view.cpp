@@ -10,16 +10,20 @@
 namespace coteach::display {
 namespace {
 
-std::string percent(double x) {
-  return std::to_string(std::lround(std::abs(x) * 100.0)) + " %";
+/// "slow" / "medium" / "fast" below, between and above the two steps; "60 %" without steps.
+std::string magnitude(double x, const std::vector<double>& steps) {
+  const double m = std::abs(x);
+  if (steps.size() != 2) return std::to_string(std::lround(m * 100.0)) + " %";
+  return m < steps[0] ? "slow" : m < steps[1] ? "medium" : "fast";
 }
 
-/// The words for a deflection of axis a: "boom up 60 %", "boom still".
-std::string words(const AxisLayout& a, const JointLayout& j, double deflection, double deadzone,
-                  bool desired) {
-  if (std::abs(deflection) <= deadzone) return (desired ? "hold " : "") + j.name +
-                                               (desired ? "" : " still");
-  return (deflection > 0 ? a.positive_words : a.negative_words) + " " + percent(deflection);
+/// The words for a deflection of axis a: "boom up medium" ("boom up 60 %"), "boom still".
+std::string words(const AxisLayout& a, const JointLayout& j, double deflection,
+                  const ViewOptions& o, bool desired) {
+  if (std::abs(deflection) <= o.deadzone) return (desired ? "hold " : "") + j.name +
+                                                 (desired ? "" : " still");
+  return (deflection > 0 ? a.positive_words : a.negative_words) + " " +
+         magnitude(deflection, o.magnitude_steps);
 }
 
 const char* status_text(msg::InstructionStatus s) {
@@ -290,8 +294,8 @@ void fill_axes(Frame& f, const Layout& layout, const FrameInput& in, const ViewO
     }
     v.matched = v.desired && v.actual && deflection_matches(*v.desired, *v.actual, o);
     v.direction_matched = v.desired && v.actual && direction_matches(*v.desired, *v.actual, o);
-    if (v.desired) v.desired_text = words(a, j, *v.desired, o.deadzone, true);
-    if (v.actual) v.actual_text = words(a, j, *v.actual, o.deadzone, false);
+    if (v.desired) v.desired_text = words(a, j, *v.desired, o, true);
+    if (v.actual) v.actual_text = words(a, j, *v.actual, o, false);
   }
 }
 
@@ -337,7 +341,20 @@ Frame compute_frame(const Layout& layout, const FrameInput& in, const ViewOption
   fill_axes(f, layout, in, o);
   fill_sticks(f, layout);
   if (f.guidance) fill_target(f, layout, *in.instruction, o);
+  f.unsure = f.guidance && !(f.confidence >= o.low_confidence);
   return f;
+}
+
+void Unheeded::update(Frame& f, double now, const ViewOptions& o) {
+  bool heeded = true;
+  for (const AxisView& a : f.axes) {
+    if (a.desired && a.actual && !a.direction_matched) heeded = false;
+  }
+  if (!f.guidance || heeded || f.instructed != instructed_) since_.reset();
+  instructed_ = f.guidance ? f.instructed : std::string();
+  if (f.guidance && !heeded && !since_) since_ = now;
+  f.unheeded = since_ ? now - *since_ : 0.0;
+  f.escalate = since_.has_value() && f.unheeded >= o.escalate_after;
 }
 
 nlohmann::ordered_json layout_json(const Layout& l) {
@@ -378,6 +395,9 @@ nlohmann::ordered_json frame_json(const Frame& f) {
   j["subgoal"] = f.subgoal;
   j["instructed"] = f.instructed;
   j["confidence"] = f.confidence;
+  j["unsure"] = f.unsure;
+  j["unheeded"] = f.unheeded;
+  j["escalate"] = f.escalate;
   j["instruction_age"] = optional_json(f.instruction_age);
   j["joystick_age"] = optional_json(f.joystick_age);
   j["instruction_stale"] = f.instruction_stale;

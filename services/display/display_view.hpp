@@ -66,6 +66,14 @@ struct ViewOptions {
   /// What the operator calls the robot's tool point in "until the <tool> is at ..." (the robot
   /// description has no word for it), e.g. "bucket".
   std::string tool_name = "tool";
+  /// Stick deflections in words: below the first step "slow", below the second "medium", else
+  /// "fast"; empty: per cent ("60 %"), which claims more precision than the advice has (the
+  /// experts' speeds of one move spread by tens of per cent).
+  std::vector<double> magnitude_steps = {0.4, 0.7};
+  /// An instruction with a confidence below this is shown as unsure.
+  double low_confidence = 0.5;
+  /// [s] the same advice unheeded (the operator not matching it) for this long is escalated.
+  double escalate_after = 8.0;
   /// [s] a service whose last status is older is gone (its status comes every
   /// status_period_ms, 1 s by default); a service that says "stopping" is gone at once.
   double service_timeout = 1.5;
@@ -141,7 +149,23 @@ struct Frame {
   std::string next_primitive;            ///< digits of what follows the target, "" = none
   std::string next_text;                 ///< "then: boom up, arm in" in the operator's words
   std::string plan_event;                ///< why the instruction last changed ("arrived", ...)
+  bool unsure = false;                   ///< advice with confidence below low_confidence
+  double unheeded = 0.0;                 ///< [s] this advice has gone unheeded (Unheeded)
+  bool escalate = false;                 ///< unheeded for escalate_after or longer
   bool stale() const { return instruction_stale || joystick_stale; }
+};
+
+/// How long the advice on screen has gone unheeded: the same instructed primitive shown while
+/// some advised axis is not moved the advised way (or a held one is moved). Resets when the
+/// instruction changes, the operator follows it or the advice goes; one per page feed.
+class Unheeded {
+ public:
+  /// Sets f.unheeded and f.escalate at time now [s] (any steady clock).
+  void update(Frame& f, double now, const ViewOptions& options);
+
+ private:
+  std::string instructed_;
+  std::optional<double> since_;
 };
 
 /// The one connection state of the page (docs/display.md, "Connection state"): header, banner

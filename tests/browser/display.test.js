@@ -3,7 +3,8 @@
 // Debian Chromium (playwright-core, executablePath /usr/bin/chromium); coteach-display-feeder
 // publishes instructions and joystick samples over loopback DDS. One case per run:
 //
-//   node display.test.js --case bars|circles|none|stale|reconnect|rate|input|layout|connection --domain N
+//   node display.test.js --case bars|circles|none|stale|reconnect|rate|input|layout|connection|
+//        guidance --domain N
 //        --display EXE --feeder EXE --robot excavator.yaml --out DIR [--docs-images DIR]
 //
 // Screenshots go to --out; with COTEACH_UPDATE_DOCS_IMAGES=1 the mode screenshots are also
@@ -170,7 +171,8 @@ async function launchBrowser() {
   const ctx = await chromium.launchPersistentContext(dir, {
     executablePath: CHROMIUM, headless: true, viewport: { width: 1280, height: 800 },
     args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-           '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+           '--disable-background-networking', '--disable-component-update', '--disable-sync',
+           '--autoplay-policy=no-user-gesture-required'],  // the audio cue, without a gesture
   });
   ctx.tmpDir = dir;
   return ctx;
@@ -352,7 +354,7 @@ cases.bars = async ({ ctx, feeder }) => {
   check(await page.evaluate(() => document.body.dataset.mode) === 'bars', 'default mode from config');
   await until(async () => (await bar(page, 'right', 'y')).state === 'mismatch', 3000, 'boom mismatch');
   check(await page.textContent('#policy') === 'v7', 'policy version shown');
-  check(await page.textContent('#subgoal') === '2', 'subgoal shown');
+  check(await page.textContent('#target') === 'truck', 'target object shown');
   await until(async () => !(await staleShown(page)), 2000, 'no stale banner while fed');
   // Labels in the operator's words, on the side of the stick that does it.
   const ends = await page.$$eval('#bars .stick[data-stick="right"] .end', (e) => e.map((x) => x.className + ':' + x.textContent));
@@ -368,7 +370,7 @@ cases.bars = async ({ ctx, feeder }) => {
   check(boom.fill.colour === RED, 'mismatched bar is red: ' + boom.fill.colour);
   check(boom.fill.text === '▼', 'mismatch glyph (not colour only): ' + boom.fill.text);
   near(boom.line, 0.3, 0.03, 'operator line at +30 % (pushed)');
-  check(/Do: boom up 60 %/.test(boom.readout) && /you: boom down 30 %/.test(boom.readout) &&
+  check(/Do: boom up medium/.test(boom.readout) && /you: boom down slow/.test(boom.readout) &&
         /✗ ADJUST/.test(boom.readout), 'boom readout: ' + boom.readout);
   const arm = await bar(page, 'left', 'y');
   check(arm.fill && arm.fill.sign === -1, 'arm in = pull on the left stick');
@@ -461,7 +463,7 @@ cases.none = async ({ ctx, feeder }) => {
   check(await page.evaluate(() => document.body.dataset.mode) === 'none', 'none mode from config');
   await until(async () => await page.textContent('#conn') === '● GUIDANCE LIVE', 3000, 'live');
   // Nothing that changes with the policy: no policy version, no subgoal number.
-  check(await page.isHidden('#policy') && await page.isHidden('#subgoal'), 'no policy cues in none');
+  check(await page.isHidden('#policy') && await page.isHidden('#target'), 'no policy cues in none');
   check(await page.isHidden('#bars') && await page.isHidden('#circles'), 'no bars, no circles');
   check(!(await plan(page)).visible, 'no plan line in none mode');
   check(await page.textContent('#conn') === '● GUIDANCE LIVE', 'connection state shown');
@@ -592,7 +594,7 @@ cases.layout = async ({ ctx, feeder }) => {
     await page.setViewportSize({ width: w, height: h });
     await page.evaluate(() => window.dispatchEvent(new Event('resize')));
     await feeder.instruction(INSTRUCTION_BOTH);
-    await until(async () => /bucket dump 55 %/.test(await page.textContent('#bars')), 3000, 'bucket advice');
+    await until(async () => /bucket dump medium/.test(await page.textContent('#bars')), 3000, 'bucket advice');
     await sleep(150);
     const g = await geometry(page);
     log(`${w}x${h}: cross ${g.fitted.size} px, header ${g.header} px, readout font ` +
@@ -607,7 +609,7 @@ cases.layout = async ({ ctx, feeder }) => {
     if (w >= 1024) check(g.header <= 72, `${w}x${h}: header in one row (${g.header} px)`);
     // A different instruction moves nothing.
     await feeder.instruction(INSTRUCTION);
-    await until(async () => /boom up 60 %/.test(await page.textContent('#bars')), 3000, 'boom advice');
+    await until(async () => /boom up medium/.test(await page.textContent('#bars')), 3000, 'boom advice');
     await sleep(150);
     const g2 = await geometry(page);
     const moved = g.readouts.map((x, i) => [x.id, x.box, g2.readouts[i].box])
@@ -661,7 +663,7 @@ cases.connection = async ({ ctx, feeder }) => {
   check(/GUIDANCE OFFLINE/.test(await page.textContent('#conn')), 'badge says offline');
   check(/continue on your own, the machine is yours/.test(banner), 'banner says what to do: ' + banner);
   check(/Guidance: guidance offline/.test(await page.textContent('#footer')), 'footer agrees');
-  check(await page.textContent('#policy') === '–' && await page.textContent('#subgoal') === '–',
+  check(await page.textContent('#policy') === '–' && await page.textContent('#target') === '–',
         'no stale policy or subgoal in the header');
   const during = await geometry(page);
   const moved = before.readouts.filter((x, i) => x.box.some((v, k) => Math.abs(v - during.readouts[i].box[k]) > 1));
@@ -701,6 +703,50 @@ cases.connection = async ({ ctx, feeder }) => {
     at++;
   }
   check(spoken.length <= 6, 'no extra announcements: ' + JSON.stringify(spoken));
+  return display;
+};
+
+// What guidance screens in the field show (docs/display.md, "Guidance"): coarse magnitudes,
+// an unsure style, escalation of unheeded advice, the audio cue.
+cases.guidance = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\ntool_name: bucket\naudio_cue: true\n' +
+                                     'escalate_after_s: 1\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);  // confidence 0.8
+  await feeder.joystick(JOY_ALL_RIGHT);
+  const page = await livePage(ctx, display);
+  await until(async () => /Do: boom up medium/.test((await bar(page, 'right', 'y')).readout), 3000,
+              'coarse words');
+  check(!/\d+ %/.test(await page.textContent('#bars')), 'no per cent on the sticks');
+  check(await page.isHidden('#unsure'), 'sure advice: no tag');
+  // Unsure advice: "Try:", the tag, hatched bars.
+  await feeder.instruction({ ...INSTRUCTION, confidence: 0.37 });
+  await until(async () => /Try: boom up medium/.test((await bar(page, 'right', 'y')).readout), 3000,
+              'unsure words');
+  check(!(await page.isHidden('#unsure')), 'unsure tag shown');
+  const hatch = await page.$eval('#bars .track[data-stick="right"][data-axis="y"] .fill',
+                                 (f) => getComputedStyle(f).backgroundImage);
+  check(/repeating-linear-gradient/.test(hatch), 'hatched bar: ' + hatch);
+  await screenshot(ctx, page, 'unsure', { green: 50 });
+  // The audio cue: one tone per new instruction.
+  const cues0 = (await pageStats(page)).cues;
+  await feeder.instruction({ ...INSTRUCTION, instructed: '2232', confidence: 0.8 });
+  await until(async () => (await pageStats(page)).cues > cues0, 3000, 'a cue on the change');
+  const audioState = await page.evaluate(() => { const c = new AudioContext(); return c.state; });
+  check(audioState === 'running', 'audio can play: ' + audioState);
+  // Unheeded: the boom pushed the wrong way for more than escalate_after_s (1 s).
+  await feeder.joystick(JOY_WRONG_BOOM);
+  await until(async () => (await pageStats(page)).escalations > 0, 4000, 'escalated');
+  const colour = await page.$eval('#bars .readout[data-stick="right"][data-axis="y"]',
+                                  (r) => getComputedStyle(r).backgroundColor);
+  check(colour === RED, 'the unheeded readout turns red: ' + colour);
+  const s = await pageStats(page);
+  check(s.cues >= cues0 + 3, 'two tones at the escalation: ' + (s.cues - cues0));
+  await screenshot(ctx, page, 'escalated', { red: 500 });
+  // Followed: the escalation ends.
+  await feeder.joystick(JOY_ALL_RIGHT);
+  await until(async () => !(await page.evaluate(() => document.body.classList.contains('escalate'))),
+              3000, 'escalation ends when followed');
   return display;
 };
 

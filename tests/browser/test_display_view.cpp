@@ -144,12 +144,13 @@ TEST_F(DisplayView, BarsShowDirectionMagnitudeAndMatch) {
   EXPECT_NEAR(*boom.desired, -0.6, 1e-12);
   EXPECT_NEAR(*boom.actual, 0.3, 1e-12);
   EXPECT_FALSE(boom.matched);
-  EXPECT_EQ(boom.desired_text, "boom up 60 %");
-  EXPECT_EQ(boom.actual_text, "boom down 30 %");
+  // Coarse words by default (0.6: medium, 0.3: slow; steps 0.4 and 0.7).
+  EXPECT_EQ(boom.desired_text, "boom up medium");
+  EXPECT_EQ(boom.actual_text, "boom down slow");
   const AxisView& arm = f.axes[axis("left", "y")];
   EXPECT_NEAR(*arm.desired, -0.5, 1e-12);  // arm in, sign +1
   EXPECT_TRUE(arm.matched);
-  EXPECT_EQ(arm.desired_text, "arm in 50 %");
+  EXPECT_EQ(arm.desired_text, "arm in medium");
   // Held joints: desired 0, operator at rest matches.
   const AxisView& swing = f.axes[axis("left", "x")];
   EXPECT_EQ(*swing.desired, 0.0);
@@ -298,6 +299,54 @@ TEST_F(DisplayView, OneConnectionStateFromAgesStatusAndThePolicyServer) {
   EXPECT_EQ(js["label"], "JOYSTICK NOT READ");
 }
 
+// Magnitudes in coarse steps (configurable; [] = per cent), an unsure style below
+// low_confidence, and the time the same advice has gone unheeded, escalated after 8 s.
+TEST_F(DisplayView, CoarseWordsUnsureAdviceAndEscalation) {
+  msg::Instruction ins = boom_up_arm_in();
+  ins.confidence(0.8);
+  const msg::JoystickInput wrong = sticks({stick("right", "y", 0.3), stick("left", "y", -0.5)});
+  const msg::JoystickInput right = sticks({stick("right", "y", -0.6), stick("left", "y", -0.5)});
+  options_.magnitude_steps = {0.65, 0.9};
+  EXPECT_EQ(frame(&ins, &wrong).axes[axis("right", "y")].desired_text, "boom up slow");
+  options_.magnitude_steps = {0.3, 0.5};
+  EXPECT_EQ(frame(&ins, &wrong).axes[axis("right", "y")].desired_text, "boom up fast");
+  options_.magnitude_steps = {};
+  EXPECT_EQ(frame(&ins, &wrong).axes[axis("right", "y")].desired_text, "boom up 60 %");
+  options_ = ViewOptions{};
+  EXPECT_FALSE(frame(&ins, &wrong).unsure);
+  msg::Instruction unsure = ins;
+  unsure.confidence(0.37);
+  EXPECT_TRUE(frame(&unsure, &wrong).unsure);
+  EXPECT_FALSE(frame(&unsure, &wrong, 0.5).unsure);  // no advice, nothing to be unsure of
+  // Unheeded: from the first frame the boom goes the wrong way; escalated at 8 s.
+  Unheeded u;
+  Frame f = frame(&ins, &wrong);
+  u.update(f, 100.0, options_);
+  EXPECT_EQ(f.unheeded, 0.0);
+  f = frame(&ins, &wrong);
+  u.update(f, 107.9, options_);
+  EXPECT_NEAR(f.unheeded, 7.9, 1e-9);
+  EXPECT_FALSE(f.escalate);
+  f = frame(&ins, &wrong);
+  u.update(f, 108.0, options_);
+  EXPECT_TRUE(f.escalate);
+  // Followed: reset. A new instruction restarts the count; so does no joystick input.
+  f = frame(&ins, &right);
+  u.update(f, 108.1, options_);
+  EXPECT_EQ(f.unheeded, 0.0);
+  EXPECT_FALSE(f.escalate);
+  f = frame(&ins, &wrong);
+  u.update(f, 109.0, options_);
+  msg::Instruction other = ins;
+  other.instructed_primitive("2232");
+  f = frame(&other, &wrong);
+  u.update(f, 115.0, options_);
+  EXPECT_EQ(f.unheeded, 0.0);
+  f = frame(&other, nullptr);
+  u.update(f, 130.0, options_);
+  EXPECT_FALSE(f.escalate);
+}
+
 TEST_F(DisplayView, JoystickInAnotherPatternIsReadInItsOwn) {
   const msg::Instruction ins = boom_up_arm_in();
   // SAE: left y drives the boom (sign -1). Pulling it (-0.6) is boom up, which the ISO display
@@ -316,7 +365,7 @@ TEST_F(DisplayView, FrameJsonCarriesNullsForUnknowns) {
   const auto j = frame_json(frame(&ins, nullptr));
   EXPECT_TRUE(j["joystick_age"].is_null());
   EXPECT_TRUE(j["axes"][0]["actual"].is_null());
-  EXPECT_EQ(j["axes"][axis("right", "y")]["desired_text"], "boom up 60 %");
+  EXPECT_EQ(j["axes"][axis("right", "y")]["desired_text"], "boom up medium");
   EXPECT_EQ(j["sticks"][1]["state"], "unknown");
   EXPECT_EQ(j["stale"], true);
   const auto l = layout_json(layout_);
@@ -478,6 +527,8 @@ TEST(DisplayConfig, ExampleAndDefaults) {
   EXPECT_EQ(d.offline_after_ms, 2000);
   EXPECT_EQ(d.policy_service, "policy_server");
   EXPECT_EQ(d.text_px, 29.0);
+  EXPECT_EQ(d.magnitude_steps, (std::vector<double>{0.4, 0.7}));
+  EXPECT_FALSE(d.audio_cue);
   const Layout layout = make_layout(io::load_robot(d.robot), "iso");
   const nlohmann::ordered_json page = page_layout_json(layout, d);
   EXPECT_EQ(page["text_px"], 29.0);
@@ -508,6 +559,11 @@ TEST(DisplayConfig, BadValuesNameFileLineAndField) {
             std::string::npos);
   EXPECT_NE(error_of("offline_after_ms: 0\n").find("field 'offline_after_ms'"), std::string::npos);
   EXPECT_NE(error_of("text_px: 8\n").find("field 'text_px'"), std::string::npos);
+  EXPECT_NE(error_of("magnitude_steps: [0.7, 0.4]\n").find("field 'magnitude_steps'"),
+            std::string::npos);
+  EXPECT_NE(error_of("low_confidence: 2\n").find("field 'low_confidence'"), std::string::npos);
+  EXPECT_NE(error_of("escalate_after_s: 0\n").find("field 'escalate_after_s'"),
+            std::string::npos);
   EXPECT_NE(error_of("policy_service: \"\"\n").find("field 'policy_service'"), std::string::npos);
 }
 

@@ -15,7 +15,7 @@
   const stats = window.coteachStats = {
     frames: 0, opened: 0, errors: 0, connected: false, rateHz: 0, lastSeq: 0, mode: null,
     lastFrameAt: 0, posted: 0, postErrors: 0, layoutLoads: 0, announcements: 0,
-    connection: null, fitted: null,
+    connection: null, fitted: null, escalations: 0, cues: 0, cueErrors: 0,
   };
   const arrivals = [];  // performance.now() of frames in the last 2 s
 
@@ -174,10 +174,12 @@
   // the robot's, object names up to 12 letters).
   function reservePlan() {
     const plan = $('plan');
-    const keep = [$('until').textContent, $('then').textContent, plan.hidden, $('progress').hidden];
+    const keep = [$('until').textContent, $('then').textContent, plan.hidden, $('progress').hidden,
+                  $('unsure').hidden];
     plan.style.minHeight = '';
     plan.hidden = false;
     $('progress').hidden = false;
+    $('unsure').hidden = false;
     const words = layout.axes.map((a) => longest(a)[0].split(' — ')[0].slice(4).replace(' 100 %', ''));
     words.sort((x, y) => y.length - x.length);
     text($('until'), 'Until the ' + (layout.tool_name || 'tool') + ' is at the ' + 'x'.repeat(12) +
@@ -188,6 +190,7 @@
     text($('then'), keep[1]);
     plan.hidden = keep[2];
     $('progress').hidden = keep[3];
+    $('unsure').hidden = keep[4];
   }
 
   function fit() {
@@ -225,6 +228,41 @@
   }
   window.addEventListener('resize', () => fit());
 
+
+  // ---- audio cue (optional: configuration audio_cue, or ?audio=1 / ?audio=0) -------------
+  // A short tone when the advice changes, two when unheeded advice is escalated. Browsers start
+  // sound only after a user gesture unless allowed; the page tries at once and again on the first
+  // key or touch.
+  let audio = null;
+  let lastInstructed = null;
+  function audioOn() {
+    const p = params.get('audio');
+    return p === '1' || (p !== '0' && layout && layout.audio_cue);
+  }
+  function cue(n) {
+    if (!audioOn()) return;
+    try {
+      audio = audio || new AudioContext();
+      if (audio.state === 'suspended') audio.resume();
+      for (let i = 0; i < n; i++) {
+        const o = audio.createOscillator();
+        const g = audio.createGain();
+        o.frequency.value = 880;
+        g.gain.value = 0.2;
+        o.connect(g).connect(audio.destination);
+        const t = audio.currentTime + i * 0.18;
+        o.start(t);
+        o.stop(t + 0.09);
+      }
+      stats.cues += n;
+    } catch (e) {
+      stats.cueErrors++;
+    }
+  }
+  for (const ev of ['keydown', 'pointerdown']) {
+    window.addEventListener(ev, () => { if (audio && audio.state === 'suspended') audio.resume(); });
+  }
+
   // ---- drawing --------------------------------------------------------------------------
   function place(el, vertical, v) {
     // Fill from the knob's edge towards the end of the deflection's side.
@@ -246,6 +284,7 @@
   }
   function arrow(vertical, v) { return vertical ? (v > 0 ? '▲' : '▼') : (v > 0 ? '▶' : '◀'); }
 
+  let unsure = false;  // the advice drawn is one the policy is unsure of
   function drawAxis(e, view, advice, dead) {
     const desired = advice ? view.desired : null;
     const actual = view.actual;
@@ -269,7 +308,7 @@
     e.readout.className = 'readout ' + state;
     const mark = state === 'match' ? '✓ MATCHED' : state === 'mismatch' ? '✗ ADJUST' :
                  state === 'unknown' ? '? NO JOYSTICK' : '';
-    const line = (has ? 'Do: ' + view.desired_text : 'No advice') +
+    const line = (has ? (unsure ? 'Try: ' : 'Do: ') + view.desired_text : 'No advice') +
                  (actual !== null ? ' — you: ' + view.actual_text : '');
     if (e.readout.dataset.line !== line + mark) {
       e.readout.dataset.line = line + mark;
@@ -336,7 +375,7 @@
     announce(c);
     // Values that belong to live guidance only: a dash otherwise.
     text($('policy'), live && f.policy_version ? 'v' + f.policy_version : '–');
-    text($('subgoal'), live && f.subgoal >= 0 ? String(f.subgoal) : '–');
+    text($('target'), live && f.target && f.target.object ? f.target.object : '–');
     text($('robot'), f && f.robot_id ? f.robot_id : '–');
 
     const banner = $('stale');
@@ -351,6 +390,20 @@
     const advice = linked && f.guidance && (live || c.state === 'stale');
 
     const dead = layout.deadzone || 0;
+    unsure = !!(advice && f.unsure);
+    document.body.classList.toggle('unsure', unsure);
+    $('unsure').hidden = !unsure;
+    const escalate = !!(advice && f.escalate);
+    if (escalate && !document.body.classList.contains('escalate')) {
+      stats.escalations++;
+      cue(2);
+    }
+    document.body.classList.toggle('escalate', escalate);
+    if (advice && f.instructed !== lastInstructed) {
+      if (lastInstructed !== null) cue(1);
+      lastInstructed = f.instructed;
+    }
+    if (!advice) lastInstructed = null;
     els.axes.forEach((e, i) => {
       if (!e) return;
       const view = linked && f.axes[i] ? f.axes[i] : { desired: null, actual: null, matched: false };

@@ -20,6 +20,8 @@ DisplayConfig load_display_config(const app::LaunchOptions& options) {
   if (c.http.port < 0 || c.http.port > 65535) m.fail("http_port", "must be in [0, 65535]");
   m.optional("http_threads", c.http.threads);
   if (c.http.threads < 4 || c.http.threads > 256) m.fail("http_threads", "must be in [4, 256]");
+  m.optional("http_streams_per_client", c.http.streams_per_client);
+  if (c.http.streams_per_client < 1) m.fail("http_streams_per_client", "must be >= 1");
   m.optional("mode", c.mode);
   if (c.mode != "bars" && c.mode != "circles" && c.mode != "none") {
     m.fail("mode", "must be 'bars', 'circles' or 'none'");

@@ -3,6 +3,12 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <atomic>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 
 #include "display_model.hpp"
@@ -55,12 +61,44 @@ bool FrameHub::closed() const {
   return closed_;
 }
 
+// An open event stream; `evicted` ends it at its next write (within 200 ms).
+struct Stream {
+  std::atomic<bool> evicted{false};
+};
+
 struct DisplayHttpServer::Impl {
   httplib::Server server;
   std::string layout;
   FrameHub* hub = nullptr;
   JoystickHandler joystick;
   int max_streams = 8;
+  int per_client = 2;
+  std::mutex mutex;  // guards by_client
+  std::map<std::string, std::deque<std::shared_ptr<Stream>>> by_client;  // oldest first
+
+  /// Admits a stream from `client`: ends that client's oldest when it holds per_client, and
+  /// when every slot is taken only a client that holds one may replace it. Null: refused.
+  std::shared_ptr<Stream> admit(const std::string& client, int open) {
+    std::lock_guard lock(mutex);
+    auto& mine = by_client[client];
+    while (!mine.empty() && mine.front()->evicted) mine.pop_front();
+    const bool full = open >= max_streams;
+    if (full && mine.empty()) return nullptr;
+    if (full || static_cast<int>(mine.size()) >= per_client) {
+      mine.front()->evicted = true;
+      mine.pop_front();
+    }
+    auto st = std::make_shared<Stream>();
+    mine.push_back(st);
+    return st;
+  }
+  void release(const std::string& client, const std::shared_ptr<Stream>& st) {
+    std::lock_guard lock(mutex);
+    auto it = by_client.find(client);
+    if (it == by_client.end()) return;
+    std::erase(it->second, st);
+    if (it->second.empty()) by_client.erase(it);
+  }
 };
 
 namespace {
@@ -84,6 +122,7 @@ DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layou
   d.hub = &hub;
   d.joystick = std::move(joystick);
   d.max_streams = config.threads / 2;
+  d.per_client = std::max(1, config.streams_per_client);
   httplib::Server& s = d.server;
   const auto threads = static_cast<std::size_t>(config.threads);
   s.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
@@ -93,7 +132,23 @@ DisplayHttpServer::DisplayHttpServer(const HttpConfig& config, std::string layou
   s.set_read_timeout(1, 0);
   s.set_write_timeout(1, 0);
   s.set_payload_max_length(64 * 1024);
+  // The limit above holds for bodies with a Content-Length; cpp-httplib 0.11 reads a chunked
+  // body whole (20 MB were read into memory in a test). No client of this page sends one.
+  s.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+    if (!req.has_header("Transfer-Encoding")) return httplib::Server::HandlerResponse::Unhandled;
+    json_error(res, 411, "a body needs a Content-Length (no chunked uploads)");
+    return httplib::Server::HandlerResponse::Handled;
+  });
   s.set_tcp_nodelay(true);
+  // On every answer: no scripts, styles or connections but this page's own, no MIME sniffing,
+  // no referrer to other sites, no framing by another page.
+  s.set_default_headers({{"Content-Security-Policy",
+                          "default-src 'self'; script-src 'self'; style-src 'self'; "
+                          "img-src 'self' data:; connect-src 'self'; frame-ancestors 'none'; "
+                          "base-uri 'none'; form-action 'none'"},
+                         {"X-Content-Type-Options", "nosniff"},
+                         {"Referrer-Policy", "no-referrer"},
+                         {"X-Frame-Options", "DENY"}});
 
   serve_assets();
   serve_api();
@@ -134,13 +189,13 @@ void DisplayHttpServer::serve_api() {
 
 void DisplayHttpServer::serve_events() {
   httplib::Server& s = impl_->server;
-  s.Get("/events", [this](const httplib::Request&, httplib::Response& res) {
+  s.Get("/events", [this](const httplib::Request& req, httplib::Response& res) {
     ++requests_;
     if (impl_->hub->closed()) return json_error(res, 503, "shutting down");
-    if (streams_.fetch_add(1) >= impl_->max_streams) {
-      --streams_;
-      return json_error(res, 503, "too many event streams");
-    }
+    const std::string client = req.remote_addr;
+    std::shared_ptr<Stream> stream = impl_->admit(client, streams_.load());
+    if (!stream) return json_error(res, 503, "too many event streams");
+    ++streams_;
     no_store(res);
     res.set_header("X-Accel-Buffering", "no");
     struct State {
@@ -151,11 +206,18 @@ void DisplayHttpServer::serve_events() {
     auto state = std::make_shared<State>();
     res.set_chunked_content_provider(
         "text/event-stream",
-        [this, state](std::size_t, httplib::DataSink& sink) {
+        [this, state, stream](std::size_t, httplib::DataSink& sink) {
           if (!state->started) {
             state->started = true;
             const std::string hello = "retry: 500\n\n";  // [ms] browser reconnect delay
             if (!sink.write(hello.data(), hello.size())) return false;
+          }
+          if (stream->evicted) {  // this client opened a newer stream: end, and say why, so
+            const std::string bye =  // the page does not reconnect and evict that one in turn
+                "event: evicted\ndata: replaced by a newer page from this address\n\n";
+            sink.write(bye.data(), bye.size());
+            sink.done();
+            return true;
           }
           const auto item = impl_->hub->wait_newer(state->last, 200ms);
           if (impl_->hub->closed()) {
@@ -174,7 +236,10 @@ void DisplayHttpServer::serve_events() {
           state->last_write = Clock::now();
           return sink.write(out.data(), out.size());
         },
-        [this](bool) { --streams_; });
+        [this, client, stream](bool) {
+          impl_->release(client, stream);
+          --streams_;
+        });
   });
 }
 

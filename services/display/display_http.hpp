@@ -52,6 +52,9 @@ struct HttpConfig {
   std::string bind = "127.0.0.1";  ///< address to listen on; "0.0.0.0" = every interface
   int port = 8470;                 ///< TCP port; 0 = any free port (logged)
   int threads = 16;                ///< worker threads; event streams are capped at half of them
+  /// Event streams one client address may hold; its oldest is ended for a new one (a reloaded
+  /// or second page replaces its first; one address cannot take every slot).
+  int streams_per_client = 2;
 };
 
 class DisplayHttpServer {

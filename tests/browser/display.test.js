@@ -4,7 +4,7 @@
 // publishes instructions and joystick samples over loopback DDS. One case per run:
 //
 //   node display.test.js --case bars|circles|none|stale|reconnect|rate|input|layout|connection|
-//        guidance --domain N
+//        guidance|http --domain N
 //        --display EXE --feeder EXE --robot excavator.yaml --out DIR [--docs-images DIR]
 //
 // Screenshots go to --out; with COTEACH_UPDATE_DOCS_IMAGES=1 the mode screenshots are also
@@ -747,6 +747,89 @@ cases.guidance = async ({ ctx, feeder }) => {
   await feeder.joystick(JOY_ALL_RIGHT);
   await until(async () => !(await page.evaluate(() => document.body.classList.contains('escalate'))),
               3000, 'escalation ends when followed');
+  return display;
+};
+
+// HTTP under hostile clients (docs/display.md, "HTTP interface"): security headers on every
+// answer, event-stream slots per client address (the oldest from the same address ends, with
+// an "evicted" event), bounded request sizes answered the same way every time.
+function openStream(url, localAddress) {
+  return new Promise((resolve, reject) => {
+    const req = http.request(url + 'events', { localAddress }, (res) => {
+      const s = { status: res.statusCode, headers: res.headers, data: '', ended: false, req };
+      res.setEncoding('utf8');
+      res.on('data', (c) => { s.data += c; });
+      res.on('end', () => { s.ended = true; });
+      res.on('error', () => { s.ended = true; });
+      resolve(s);
+    });
+    req.on('error', reject);
+    req.end();
+  });
+}
+
+cases.http = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_ALL_RIGHT);
+  for (const p of ['', 'app.js', 'style.css', 'api/layout', 'healthz', 'no-such-page']) {
+    const r = await httpRequest(display.url + p);
+    check(/default-src 'self'/.test(r.headers['content-security-policy'] || '') &&
+          r.headers['x-content-type-options'] === 'nosniff' &&
+          r.headers['referrer-policy'] === 'no-referrer', `security headers on /${p}: ` +
+          JSON.stringify(r.headers));
+  }
+  // One address (127.0.0.2) opens 10 streams: it keeps 2, the older ones are told "evicted".
+  const flood = [];
+  for (let i = 0; i < 10; i++) {
+    flood.push(await openStream(display.url, '127.0.0.2'));
+    await sleep(30);
+  }
+  await sleep(600);
+  const open = flood.filter((x) => !x.ended);
+  const evicted = flood.filter((x) => /event: evicted/.test(x.data));
+  log(`10 streams from one address: ${open.length} open, ${evicted.length} told evicted, ` +
+      `statuses ${flood.map((x) => x.status).join(',')}`);
+  check(flood.every((x) => x.status === 200), 'each new stream of that address admitted');
+  check(open.length === 2 && evicted.length === 8, 'two kept, eight evicted');
+  check(/content-security-policy/.test(Object.keys(flood[0].headers).join(' ')), 'headers on the stream');
+  // A tablet from another address still connects and goes live.
+  const page = await livePage(ctx, display);
+  await until(async () => (await page.getAttribute('#conn', 'data-state')) === 'live', 3000, 'live');
+  const h = JSON.parse((await httpRequest(display.url + 'healthz')).body);
+  check(h.event_streams === 3, 'streams: 2 of the flood + the page: ' + h.event_streams);
+  // A second page from the page's address is admitted (two per address); a third replaces the
+  // first, which stays off (no ping-pong between them).
+  const second = await ctx.newPage();
+  await second.goto(display.url);
+  await second.waitForFunction(() => window.coteachStats.frames > 0, null, { timeout: 5000 });
+  check(!(await page.evaluate(() => window.coteachStats.evicted)), 'two pages per address');
+  const third = await ctx.newPage();
+  await third.goto(display.url);
+  await third.waitForFunction(() => window.coteachStats.frames > 0, null, { timeout: 5000 });
+  await until(() => page.evaluate(() => window.coteachStats.evicted), 3000, 'first page evicted');
+  check(/newer page on this device/.test(await page.textContent('#stale')), 'it says why');
+  await sleep(1500);
+  for (const p of [second, third]) {
+    check(await p.evaluate(() => window.coteachStats.connected && !window.coteachStats.evicted),
+          'the newer pages stay live');
+  }
+  check(await page.evaluate(() => window.coteachStats.evicted), 'the first stays off');
+  for (const x of flood) x.req.destroy();
+  // Request sizes, the same answer every time: a 16 KiB URL 414, a 100 KiB body 413, a chunked
+  // body (which cpp-httplib would read whole) 411.
+  const big = 'b'.repeat(100 * 1024);
+  const codes = [];
+  for (let i = 0; i < 5; i++) {
+    codes.push((await httpRequest(display.url + 'x?' + 'a'.repeat(16 * 1024))).status);
+    codes.push((await httpRequest(display.url + 'api/joystick', { method: 'POST', body: big,
+      headers: { 'Content-Type': 'application/json', 'Content-Length': String(big.length) } })).status);
+    codes.push((await httpRequest(display.url + 'api/joystick', { method: 'POST', body: big,
+      headers: { 'Content-Type': 'application/json', 'Transfer-Encoding': 'chunked' } })).status);
+  }
+  log('oversized requests answered ' + codes.join(','));
+  check(codes.every((c, i) => c === [414, 413, 411][i % 3]), 'oversized: 414 / 413 / 411 each time: ' + codes);
   return display;
 };
 

@@ -15,7 +15,7 @@
   const stats = window.coteachStats = {
     frames: 0, opened: 0, errors: 0, connected: false, rateHz: 0, lastSeq: 0, mode: null,
     lastFrameAt: 0, posted: 0, postErrors: 0, layoutLoads: 0, announcements: 0,
-    connection: null, fitted: null, escalations: 0, cues: 0, cueErrors: 0,
+    connection: null, fitted: null, escalations: 0, cues: 0, cueErrors: 0, evicted: false,
   };
   const arrivals = [];  // performance.now() of frames in the last 2 s
 
@@ -346,6 +346,11 @@
   // ---- the connection state: the service derives it (frame.connection); the page adds only
   // what the service cannot know, that no frames arrive from it.
   function connection(linked) {
+    if (stats.evicted) {
+      return { state: 'offline', label: 'GUIDANCE OFFLINE',
+               advice: 'A newer page on this device shows the guidance. Reload this one to show it here.',
+               why: 'replaced by a newer page from this address' };
+    }
     if (linked && frame.connection) return frame.connection;
     if (frame === null && stats.errors === 0) {
       return { state: 'connecting', label: 'CONNECTING…', advice: '', why: '' };
@@ -460,7 +465,17 @@
       loadLayout().catch(() => {});
     };
     source.onmessage = onFrame;
+    // The service ended this stream for a newer page from the same address: stay off, or the
+    // two would take turns evicting each other.
+    source.addEventListener('evicted', () => {
+      stats.evicted = true;
+      stats.connected = false;
+      source.close();
+      clearTimeout(retryTimer);
+      render();
+    });
     source.onerror = () => {
+      if (stats.evicted) return;
       stats.errors++;
       stats.connected = false;
       render();
@@ -480,6 +495,7 @@
       stats.connected = false;
       render();
     }
+    if (stats.evicted) return;
     if (source && source.readyState === EventSource.OPEN && stats.lastFrameAt > 0 && silent > 3000) {
       stats.lastFrameAt = performance.now();  // one new stream per 3 s of silence
       connect();

@@ -152,6 +152,10 @@ async function startDisplay(extra = '', port = 0) {
 }
 
 function httpRequest(url, { method = 'GET', body = null, headers = {} } = {}) {
+  // A body goes with its Content-Length, as browsers send it, unless the caller asks for chunks.
+  if (body !== null && !headers['Transfer-Encoding'] && !headers['Content-Length']) {
+    headers = { ...headers, 'Content-Length': String(Buffer.byteLength(body)) };
+  }
   return new Promise((resolve, reject) => {
     const req = http.request(url, { method, headers }, (res) => {
       let data = '';

@@ -23,7 +23,8 @@ target_link_libraries(coteach-display-feeder PRIVATE coteach_app coteach_dds
 # Missing node, chromium or playwright-core (deploy/test.sh installs them) fails the tests with
 # a message; nothing is skipped silently.
 find_program(COTEACH_NODE node)
-set(browser_cases bars circles none stale reconnect rate input layout connection guidance http)
+set(browser_cases bars circles none stale reconnect rate input layout connection guidance http
+  grayscale)
 set(browser_domain 200)
 foreach(case IN LISTS browser_cases)
   if(COTEACH_NODE)

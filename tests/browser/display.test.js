@@ -4,7 +4,7 @@
 // publishes instructions and joystick samples over loopback DDS. One case per run:
 //
 //   node display.test.js --case bars|circles|none|stale|reconnect|rate|input|layout|connection|
-//        guidance|http --domain N
+//        guidance|http|grayscale --domain N
 //        --display EXE --feeder EXE --robot excavator.yaml --out DIR [--docs-images DIR]
 //
 // Screenshots go to --out; with COTEACH_UPDATE_DOCS_IMAGES=1 the mode screenshots are also
@@ -834,6 +834,67 @@ cases.http = async ({ ctx, feeder }) => {
   }
   log('oversized requests answered ' + codes.join(','));
   check(codes.every((c, i) => c === [414, 413, 411][i % 3]), 'oversized: 414 / 413 / 411 each time: ' + codes);
+  return display;
+};
+
+// Grayscale (docs/display.md): a matched hold must not look like an axis without advice, nor a
+// match like a mismatch. The page is rendered through a grayscale filter and regions compared.
+cases.grayscale = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_ALL_RIGHT);
+  const page = await livePage(ctx, display);
+  await until(async () => (await bar(page, 'left', 'x')).state === 'match', 3000, 'swing hold matched');
+  await page.evaluate(() => { document.documentElement.style.filter = 'grayscale(1)'; });
+  // The track inside its border (borders of 3 or 6 px say little at a glance; what is inside
+  // must tell the state).
+  const region = async (stick, axis) => {
+    const b = await page.locator(`#bars .track[data-stick="${stick}"][data-axis="${axis}"]`).boundingBox();
+    const clip = { x: Math.round(b.x) + 8, y: Math.round(b.y) + 8, width: Math.round(b.width) - 16,
+                   height: Math.round(b.height) - 16 };
+    return { clip, png: await page.screenshot({ clip }) };
+  };
+  // Pixels that differ by more than 40 of 255 grey levels between two same-sized shots.
+  const differ = async (a, b) => {
+    const p = await ctx.newPage();
+    try {
+      await p.setContent('<canvas id="c"></canvas>');
+      return await p.evaluate(async ([x, y]) => {
+        const load = async (b64) => { const i = new Image(); i.src = 'data:image/png;base64,' + b64; await i.decode(); return i; };
+        const [i1, i2] = [await load(x), await load(y)];
+        const c = document.getElementById('c');
+        c.width = i1.width; c.height = i1.height;
+        const g = c.getContext('2d');
+        g.drawImage(i1, 0, 0);
+        const d1 = g.getImageData(0, 0, c.width, c.height).data;
+        g.clearRect(0, 0, c.width, c.height);
+        g.drawImage(i2, 0, 0);
+        const d2 = g.getImageData(0, 0, c.width, c.height).data;
+        let n = 0;
+        for (let k = 0; k < d1.length; k += 4) if (Math.abs(d1[k] - d2[k]) > 40) n++;
+        return n;
+      }, [a.png.toString('base64'), b.png.toString('base64')]);
+    } finally {
+      await p.close();
+    }
+  };
+  const held = await region('left', 'x');
+  // The same axis without advice: an instruction that says nothing of the swing.
+  await feeder.instruction({ ...INSTRUCTION, joints: INSTRUCTION.joints.filter((j) => j.joint !== 'swing') });
+  await until(async () => (await bar(page, 'left', 'x')).state === 'none', 3000, 'swing without advice');
+  const none = await region('left', 'x');
+  const holdVsNone = await differ(held, none);
+  // A match and a mismatch of a moving axis: the boom matched, then pushed the wrong way.
+  const matched = await region('right', 'y');
+  await feeder.joystick(JOY_WRONG_BOOM);
+  await until(async () => (await bar(page, 'right', 'y')).state === 'mismatch', 3000, 'boom mismatch');
+  const wrong = await region('right', 'y');
+  const matchVsWrong = await differ(matched, wrong);
+  log(`grayscale: pixels differing (> 40 levels) inside the track: matched hold vs no advice ` +
+      `${holdVsNone}, match vs mismatch ${matchVsWrong}`);
+  check(holdVsNone >= 100, 'a matched hold is distinct from no advice in grayscale');
+  check(matchVsWrong >= 100, 'a match is distinct from a mismatch in grayscale');
   return display;
 };
 

@@ -83,9 +83,9 @@ PolicyServerNode::PolicyServerNode(PolicyServerConfig config)
 void PolicyServerNode::run() {
   {
     std::lock_guard lock(node_mutex_);
-    // A policy from DDS (durable, so a running trainer's latest reaches us) wins; the store is
-    // the fallback when none has arrived shortly after matching.
-    store_after_ = dds::Clock::now() + 1500ms;
+    // The store's newest valid version is served at once (a restarted server is back within
+    // its start-up, not after a wait for DDS); a newer version from DDS (durable, so a running
+    // trainer's latest reaches us) then swaps in as any hot swap does.
     store_checked_ = config_.model_store.empty();
     serving_ = true;
   }
@@ -133,9 +133,7 @@ void PolicyServerNode::report_errors() {
 }
 
 void PolicyServerNode::check_store() {
-  if (store_checked_ || (policies_.active() == nullptr && dds::Clock::now() < store_after_)) {
-    return;
-  }
+  if (store_checked_) return;
   store_checked_ = true;
   if (policies_.active() != nullptr) return;
   for (const auto& message : load_newest_from_store(policies_, config_.model_store)) {

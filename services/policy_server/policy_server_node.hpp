@@ -90,7 +90,6 @@ class PolicyServerNode : public app::Application {
   app::Counters counters_;  // the node's own; sessions_ holds the per-robot ones
   std::uint64_t commands_taken_ = 0;
   std::uint64_t policies_taken_ = 0;
-  dds::Clock::time_point store_after_{};  // the store is scanned then if no policy arrived
   bool store_checked_ = false;
   bool serving_ = false;  // run() is in its loop: live states may be answered on DDS threads
 

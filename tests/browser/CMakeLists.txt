@@ -24,7 +24,7 @@ target_link_libraries(coteach-display-feeder PRIVATE coteach_app coteach_dds
 # a message; nothing is skipped silently.
 find_program(COTEACH_NODE node)
 set(browser_cases bars circles none stale reconnect rate input layout connection guidance http
-  grayscale)
+  grayscale restart)
 set(browser_domain 200)
 foreach(case IN LISTS browser_cases)
   if(COTEACH_NODE)
@@ -35,6 +35,9 @@ foreach(case IN LISTS browser_cases)
               --feeder $<TARGET_FILE:coteach-display-feeder>
               --robot ${PROJECT_SOURCE_DIR}/config/robots/excavator.yaml
               --out ${CMAKE_CURRENT_BINARY_DIR}/out/${case}
+              --coteach $<TARGET_FILE:coteach>
+              --policy-server $<TARGET_FILE:coteach-policy-server>
+              --sim $<TARGET_FILE:coteach-sim>
               --docs-images ${PROJECT_SOURCE_DIR}/docs/images)
   else()
     add_test(NAME browser.${case} COMMAND sh -c

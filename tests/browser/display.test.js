@@ -4,8 +4,9 @@
 // publishes instructions and joystick samples over loopback DDS. One case per run:
 //
 //   node display.test.js --case bars|circles|none|stale|reconnect|rate|input|layout|connection|
-//        guidance|http|grayscale --domain N
+//        guidance|http|grayscale|restart --domain N
 //        --display EXE --feeder EXE --robot excavator.yaml --out DIR [--docs-images DIR]
+//        [--coteach EXE --policy-server EXE --sim EXE]   (restart)
 //
 // Screenshots go to --out; with COTEACH_UPDATE_DOCS_IMAGES=1 the mode screenshots are also
 // copied to --docs-images (docs/images/display-<mode>.png). Exit status 0 = pass.
@@ -895,6 +896,54 @@ cases.grayscale = async ({ ctx, feeder }) => {
       `${holdVsNone}, match vs mismatch ${matchVsWrong}`);
   check(holdVsNone >= 100, 'a matched hold is distinct from no advice in grayscale');
   check(matchVsWrong >= 100, 'a match is distinct from a mismatch in grayscale');
+  return display;
+};
+
+// The real chain: coteach-sim (states), coteach-policy-server (its store), coteach-display.
+// The policy server killed, then restarted: offline within 2 s, live again (target:
+// <= 1 s after it is back, measured from its restart to the page's live state).
+cases.restart = async ({ ctx }) => {
+  for (const k of ['coteach', 'policy-server', 'sim']) check(args[k], 'missing --' + k);
+  const dir = args.out;
+  const run = (argv) => new Promise((resolve) => {
+    const p = spawn(args.coteach, argv, { cwd: dir, env: childEnv, stdio: 'ignore' });
+    p.on('exit', (code) => resolve(code));
+  });
+  check(await run(['simulate', '--demos', '2', '--cycles', '2', '--seed', '1', '--out', 'train']) === 0, 'simulate');
+  fs.mkdirSync(path.join(dir, 'store'), { recursive: true });
+  check(await run(['train', 'train/manifest.yaml', '--out', 'store/policy-v000001.yaml']) === 0, 'train');
+  const cfg = (name, body) => {
+    const f = path.join(dir, name + '.yaml');
+    fs.writeFileSync(f, `name: ${name}\nnetwork: {domain: ${args.domain}}\nrobot: ${args.robot}\n${body}`);
+    return f;
+  };
+  const psCfg = cfg('policy_server', 'model_store: store\n');
+  const sim = new Child('sim', args.sim, ['--config', cfg('sim', 'loop: true\ncycles: 2\nstart_delay_ms: 100\n')]);
+  displays.push(sim);
+  let ps = new Child('ps1', args['policy-server'], ['--config', psCfg]);
+  displays.push(ps);
+  const display = await startDisplay('mode: bars\ntool_name: bucket\n');
+  const page = await livePage(ctx, display);
+  const state = () => page.getAttribute('#conn', 'data-state');
+  await until(async () => (await state()) === 'live', 15000, 'live with the real chain');
+  await sleep(1000);
+  ps.proc.kill('SIGKILL');
+  await ps.exited;
+  const t0 = Date.now();
+  await until(async () => (await state()) === 'offline', 3000, 'offline after kill -9');
+  const off = Date.now() - t0;
+  await until(async () => /policy_server gone/.test(await page.textContent('#services')), 3000, 'gone');
+  const gone = Date.now() - t0;
+  log(`policy server killed: page offline after ${off} ms, shown gone after ${gone} ms`);
+  check(gone <= 2000, `gone within 2 s (${gone} ms)`);
+  await sleep(500);
+  const t1 = Date.now();
+  ps = new Child('ps2', args['policy-server'], ['--config', psCfg]);
+  displays.push(ps);
+  await until(async () => (await state()) === 'live', 10000, 'live again after the restart');
+  const back = Date.now() - t1;
+  log(`policy server restarted: page live again after ${back} ms`);
+  check(back <= 1000, `live again within 1 s of the restart (${back} ms)`);
   return display;
 };
 

@@ -720,7 +720,7 @@ TEST(BackhoePipeline, TrainsAPolicyWithSubgoals) {
     truck = truck || g.object == 1;
   }
   EXPECT_TRUE(pile && truck);
-  // The default segmentation agrees with the backhoe's ground truth (issue target: >= 95 % of
+  // The default segmentation agrees with the backhoe's ground truth (target: >= 95 % of
   // samples within 2 samples of a true change; k-means classes gave 77.6 %): the experts' ramps
   // and feathered strokes widen k-means' stationary class, so the default fit (auto) is EM.
   EXPECT_EQ(policy.segmentation.params.class_fit, ClassFit::kEm);

@@ -60,6 +60,14 @@ fdds::DomainParticipantQos participant_qos(const NetworkConfig& config, const st
   // The default of 4 means the fifth participant on a host is never found by unicast discovery.
   udp->maxInitialPeersRange = 32;
   auto& builtin = qos.wire_protocol().builtin;
+  // A participant that joins (a restarted service) announces itself 20 times 100 ms apart, and
+  // every participant re-announces each second: one announcement missed under load then costs
+  // at most 1 s instead of Fast DDS's default 3 s (a restarted policy server reached the
+  // operator's page 3.2 s after its start on a loaded machine, 0.16 s on an idle one).
+  using eprosima::fastrtps::Duration_t;
+  builtin.discovery_config.initial_announcements.count = 20;
+  builtin.discovery_config.initial_announcements.period = Duration_t(0, 100000000);
+  builtin.discovery_config.leaseDuration_announcementperiod = Duration_t(1, 0);
   if (config.mode == NetworkMode::kLoopback) {
     udp->interfaceWhiteList = {"127.0.0.1"};
     // An explicit initial peer replaces the multicast discovery locator 239.255.0.1.

@@ -384,6 +384,8 @@ TEST_F(BenchTest, DisplayShowsInstructionsAndServices) {
   }
   ASSERT_TRUE(seen) << snap.dump(2) << log_of("display") << log_of("ps");
   EXPECT_EQ(snap["robots"]["sim1"]["instruction"]["joints"].size(), robot_.dof());
+  const std::uint64_t received = snap["robots"]["sim1"]["instructions"].get<std::uint64_t>();
+  std::this_thread::sleep_for(500ms);  // more instructions (100 per second at speed 4)
   EXPECT_EQ(sim.stop(SIGTERM, 2s), std::optional<int>(0));
   EXPECT_EQ(server.stop(SIGTERM, 2s), std::optional<int>(0));
   EXPECT_EQ(display.stop(SIGTERM, 2s), std::optional<int>(0)) << log_of("display");
@@ -395,6 +397,7 @@ TEST_F(BenchTest, DisplayShowsInstructionsAndServices) {
     EXPECT_EQ(nlohmann::json::parse(line)["robot_id"], "sim1");
     ++lines;
   }
+  EXPECT_GE(lines, received);  // every instruction counted in the snapshot is in the record
   EXPECT_GT(lines, 10u);
   EXPECT_NE(log_of("display").find("robot 'sim1': do "), std::string::npos);
 }

@@ -23,6 +23,7 @@ Usage: test_site_security.py BUILD_DIR SOURCE_DIR   (root; skipped with exit 77 
 """
 import json
 import os
+import re
 import shutil
 import socket
 import sys
@@ -212,7 +213,9 @@ def run(site, build, source, work, failures):
     check(f"display identity: the served policy stays v2 ({shown} of {samples} display "
           f"samples showed 999)", shown == 0 and after["version"] == 2)
     display_log = site.log("display")
-    check("the display's log never mentions version 999", "999" not in display_log)
+    # As a version ("policy version 2 -> 999"), not any 999 (a log time of hh:mm:ss.999).
+    check("the display's log never mentions version 999",
+          re.search(r"version[^\n]*\b999\b|-> 999\b", display_log) is None)
 
     # 5. What crossed the cab's link.
     wire = capture.stop()

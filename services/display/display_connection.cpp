@@ -52,7 +52,10 @@ bool service_gone(const ServiceSeen& s, const ViewOptions& o) {
 ConnectionView connection_view(const Frame& f, const std::vector<ServiceSeen>& services,
                                const ViewOptions& o) {
   for (const ServiceSeen& s : services) {
+    // Fresh instructions prove the policy server alive while its status is late (a loaded
+    // machine); a server that said "stopping" is gone at once.
     if (s.name != o.policy_service || !service_gone(s, o)) continue;
+    if (s.state != "stopping" && !f.instruction_stale) continue;
     return make(Connection::kOffline, "GUIDANCE OFFLINE", kOfflineAdvice,
                 s.state == "stopping" ? "the policy server has stopped"
                                       : "no word from the policy server for " +

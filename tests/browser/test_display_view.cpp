@@ -257,8 +257,10 @@ TEST_F(DisplayView, OneConnectionStateFromAgesStatusAndThePolicyServer) {
   EXPECT_EQ(c.state, Connection::kLive);
   EXPECT_EQ(c.label, "GUIDANCE LIVE");
   EXPECT_EQ(c.advice, "");
-  // Gone: silent past service_timeout (1.5 s) or stopping, even while instructions are fresh.
-  c = state(frame(&ins, &j), {{"policy_server", "running", 1.6}});
+  // Gone: its status silent past service_timeout (1.5 s) with no fresh instruction, or it said
+  // "stopping". A late status alone, while its instructions arrive, is a loaded machine.
+  EXPECT_EQ(state(frame(&ins, &j), {{"policy_server", "running", 1.6}}).state, Connection::kLive);
+  c = state(frame(&ins, &j, 0.5), {{"policy_server", "running", 1.6}});
   EXPECT_EQ(c.state, Connection::kOffline);
   EXPECT_EQ(c.why, "no word from the policy server for 1.6 s");
   EXPECT_NE(c.advice.find("continue on your own, the machine is yours"), std::string::npos);

@@ -1,17 +1,10 @@
 // The page's one connection state (display_view.hpp, docs/display.md "Connection state").
-#include <cmath>
-#include <cstdio>
-
 #include "display_view.hpp"
 
 namespace coteach::display {
 namespace {
 
-std::string seconds_text(double s) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f s", s);
-  return buf;
-}
+std::string seconds_text(double s) { return fixed(s, 1) + " s"; }
 
 constexpr const char* kOfflineAdvice =
     "Guidance offline: continue on your own, the machine is yours.";
@@ -45,17 +38,16 @@ const char* to_string(Connection c) {
   return "offline";
 }
 
-bool service_gone(const ServiceSeen& s, const ViewOptions& o) {
-  return s.state == "stopping" || !(s.age <= o.service_timeout);
+bool service_gone(const ServiceSeen& s, const Frame& f, const ViewOptions& o) {
+  if (s.state == "stopping") return true;
+  if (s.age <= o.service_timeout) return false;
+  return s.name != o.policy_service || f.instruction_stale;
 }
 
 ConnectionView connection_view(const Frame& f, const std::vector<ServiceSeen>& services,
                                const ViewOptions& o) {
   for (const ServiceSeen& s : services) {
-    // Fresh instructions prove the policy server alive while its status is late (a loaded
-    // machine); a server that said "stopping" is gone at once.
-    if (s.name != o.policy_service || !service_gone(s, o)) continue;
-    if (s.state != "stopping" && !f.instruction_stale) continue;
+    if (s.name != o.policy_service || !service_gone(s, f, o)) continue;
     return make(Connection::kOffline, "GUIDANCE OFFLINE", kOfflineAdvice,
                 s.state == "stopping" ? "the policy server has stopped"
                                       : "no word from the policy server for " +

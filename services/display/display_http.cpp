@@ -80,10 +80,10 @@ struct DisplayHttpServer::Impl {
   /// when every slot is taken only a client that holds one may replace it. Null: refused.
   std::shared_ptr<Stream> admit(const std::string& client, int open) {
     std::lock_guard lock(mutex);
-    auto& mine = by_client[client];
-    while (!mine.empty() && mine.front()->evicted) mine.pop_front();
     const bool full = open >= max_streams;
-    if (full && mine.empty()) return nullptr;
+    auto it = by_client.find(client);
+    if (full && it == by_client.end()) return nullptr;  // no entry kept for a refused client
+    auto& mine = it != by_client.end() ? it->second : by_client[client];
     if (full || static_cast<int>(mine.size()) >= per_client) {
       mine.front()->evicted = true;
       mine.pop_front();

@@ -176,7 +176,7 @@ void DisplayNode::publish_frame(dds::Clock::time_point now) {
                         {"state", seen.back().state},
                         {"policy_version", s.policy_version()},
                         {"age", seen.back().age},
-                        {"gone", service_gone(seen.back(), view_options_)}});
+                        {"gone", service_gone(seen.back(), f, view_options_)}});
   }
   const ConnectionView connection = connection_view(f, seen, view_options_);
   j["connection"] = connection_json(connection);

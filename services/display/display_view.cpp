@@ -45,13 +45,6 @@ std::optional<double> finite(double v) {
   return std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
 }
 
-/// Fixed-point text, independent of the locale: fixed(0.123, 2) = "0.12".
-std::string fixed(double v, int decimals) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v + 0.0, std::chars_format::fixed, decimals);
-  return std::string(buf, r.ptr);
-}
-
 nlohmann::ordered_json state_json(const double (&s)[4]) {
   return {{"x", s[0]}, {"y", s[1]}, {"z", s[2]}, {"pitch", s[3]}};
 }
@@ -78,6 +71,12 @@ TargetView target_view(const msg::InstructionTarget& t) {
 }
 
 }  // namespace
+
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v + 0.0, std::chars_format::fixed, decimals);
+  return std::string(buf, r.ptr);
+}
 
 const char* to_string(StickState s) {
   switch (s) {

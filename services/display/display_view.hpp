@@ -185,8 +185,11 @@ struct ServiceSeen {
   std::string state;  ///< "starting", "running", "degraded", "stopping"
   double age = 0.0;
 };
-/// Stopped (said "stopping") or silent for longer than service_timeout.
-bool service_gone(const ServiceSeen& s, const ViewOptions& options);
+/// Stopped (said "stopping"), or its status silent for longer than service_timeout; for the
+/// policy server (policy_service) only while no fresh instruction arrives either, since fresh
+/// instructions prove it alive when its status is late on a loaded machine. The footer and
+/// connection_view use this one rule.
+bool service_gone(const ServiceSeen& s, const Frame& frame, const ViewOptions& options);
 
 struct ConnectionView {
   Connection state = Connection::kOffline;
@@ -200,6 +203,9 @@ ConnectionView connection_view(const Frame& frame, const std::vector<ServiceSeen
 nlohmann::ordered_json connection_json(const ConnectionView& c);
 /// The offline advice, also shown by the page when the display service itself is unreachable.
 const char* offline_advice();
+
+/// Fixed-point text, independent of the locale: fixed(0.123, 2) = "0.12".
+std::string fixed(double v, int decimals);
 
 /// Operator's joint fractions (velocity / max velocity) from a joystick sample, read in the
 /// sample's own pattern when the robot has it, else in the layout's pattern.

@@ -260,6 +260,11 @@ TEST_F(DisplayView, OneConnectionStateFromAgesStatusAndThePolicyServer) {
   // Gone: its status silent past service_timeout (1.5 s) with no fresh instruction, or it said
   // "stopping". A late status alone, while its instructions arrive, is a loaded machine.
   EXPECT_EQ(state(frame(&ins, &j), {{"policy_server", "running", 1.6}}).state, Connection::kLive);
+  // The footer's "gone" follows the same rule: other services by their status alone.
+  EXPECT_FALSE(service_gone({"policy_server", "running", 1.6}, frame(&ins, &j), options_));
+  EXPECT_TRUE(service_gone({"policy_server", "running", 1.6}, frame(&ins, &j, 0.5), options_));
+  EXPECT_TRUE(service_gone({"trainer", "running", 1.6}, frame(&ins, &j), options_));
+  EXPECT_TRUE(service_gone({"trainer", "stopping", 0.1}, frame(&ins, &j), options_));
   c = state(frame(&ins, &j, 0.5), {{"policy_server", "running", 1.6}});
   EXPECT_EQ(c.state, Connection::kOffline);
   EXPECT_EQ(c.why, "no word from the policy server for 1.6 s");

@@ -14,7 +14,9 @@ status_period_ms: 1000
 http_enabled: true
 http_bind: 127.0.0.1
 http_port: 8470                # 0 = any free port (logged)
-http_threads: 16               # worker threads; at most half of them hold event streams
+http_streams: 8                # open pages (event streams) in all; 2 per client address
+http_connections: 256          # open connections in all; 32 per client address
+http_header_timeout_ms: 2000   # [ms] a request's line and headers must arrive within this
 mode: bars                     # default guidance: bars | circles | none
 robot: ../robots/excavator.yaml  # joint names, operator words, control patterns
 pattern: iso                   # control pattern of the operator's joysticks (iso | sae)

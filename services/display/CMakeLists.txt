@@ -1,7 +1,8 @@
 # Display backend: instructions / joystick / status -> operator page (HTTP + Server-Sent Events),
 # log, JSON snapshot, JSON-lines record.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# HTTP: Boost.Beast on Boost.Asio (header-only, Debian libboost-dev).
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
 
 # The page (services/display/web) becomes a C++ source at build time: no files or downloads at
 # run time.
@@ -25,7 +26,7 @@ add_library(coteach_display STATIC display_model.cpp display_view.cpp display_co
   display_config.cpp display_node.cpp ${display_web_cpp})
 target_include_directories(coteach_display PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(coteach_display PUBLIC coteach_app coteach_dds coteach_io
-  nlohmann_json::nlohmann_json PRIVATE PkgConfig::HTTPLIB)
+  nlohmann_json::nlohmann_json PRIVATE Boost::boost Threads::Threads)
 
 add_executable(coteach-display main.cpp)
 target_link_libraries(coteach-display PRIVATE coteach_display)

@@ -1,4 +1,6 @@
 // The display's configuration file (docs/config.md, "coteach-display"): read and cross-checked.
+#include <spdlog/spdlog.h>
+
 #include "coteach/io/robot_yaml.hpp"
 #include "display_node.hpp"
 
@@ -18,10 +20,25 @@ DisplayConfig load_display_config(const app::LaunchOptions& options) {
   if (c.http.bind.empty()) m.fail("http_bind", "must not be empty (127.0.0.1 = this machine only)");
   m.optional("http_port", c.http.port);
   if (c.http.port < 0 || c.http.port > 65535) m.fail("http_port", "must be in [0, 65535]");
-  m.optional("http_threads", c.http.threads);
-  if (c.http.threads < 4 || c.http.threads > 256) m.fail("http_threads", "must be in [4, 256]");
+  if (m.has("http_threads")) {  // one I/O thread now serves every connection; the key stays
+    int unused = 0;              // readable so older configuration files still load
+    m.optional("http_threads", unused);
+    spdlog::warn("{}: http_threads is no longer used (docs/config.md)", m.source());
+  }
+  m.optional("http_streams", c.http.streams);
+  if (c.http.streams < 1 || c.http.streams > 64) m.fail("http_streams", "must be in [1, 64]");
   m.optional("http_streams_per_client", c.http.streams_per_client);
   if (c.http.streams_per_client < 1) m.fail("http_streams_per_client", "must be >= 1");
+  m.optional("http_connections", c.http.connections);
+  if (c.http.connections < 8 || c.http.connections > 4096) {
+    m.fail("http_connections", "must be in [8, 4096]");
+  }
+  m.optional("http_connections_per_client", c.http.connections_per_client);
+  if (c.http.connections_per_client < 4) m.fail("http_connections_per_client", "must be >= 4");
+  m.optional("http_header_timeout_ms", c.http.header_timeout_ms);
+  if (c.http.header_timeout_ms < 100 || c.http.header_timeout_ms > 60000) {
+    m.fail("http_header_timeout_ms", "must be in [100, 60000]");
+  }
   m.optional("mode", c.mode);
   if (c.mode != "bars" && c.mode != "circles" && c.mode != "none") {
     m.fail("mode", "must be 'bars', 'circles' or 'none'");

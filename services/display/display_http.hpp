@@ -1,11 +1,16 @@
 #pragma once
-// The display's web server (cpp-httplib): the page and its assets (embedded in the binary at
-// build time from services/display/web/), Server-Sent Events with one frame per update, a health
-// endpoint, the layout, and (optionally) joystick input from the browser.
+// The display's web server (Boost.Beast on one Asio I/O thread): the page and its assets
+// (embedded in the binary at build time from services/display/web/), Server-Sent Events with one
+// frame per update, a health endpoint, the layout, and (optionally) joystick input from the
+// browser.
 //
-// Threading: the owner's thread publishes frames into a FrameHub; the HTTP worker threads only
-// read it. Each open event stream holds one worker thread; the number of streams is capped so
-// that workers stay free for the other routes.
+// Hostile clients (docs/display.md, "HTTP interface"): connections are capped in total and per
+// client address, a request's line and headers must arrive within a deadline (slowloris), idle
+// keep-alive connections end after it, sizes are bounded and refused the same way every time.
+// No connection holds a thread: idle ones cost a socket and a few hundred bytes.
+//
+// Threading: the owner's thread publishes frames into a FrameHub; a fan-out thread waits on it
+// and hands each frame to the I/O thread, which alone touches sockets and sessions.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -51,11 +56,26 @@ class FrameHub {
 struct HttpConfig {
   std::string bind = "127.0.0.1";  ///< address to listen on; "0.0.0.0" = every interface
   int port = 8470;                 ///< TCP port; 0 = any free port (logged)
-  int threads = 16;                ///< worker threads; event streams are capped at half of them
+  int streams = 8;                 ///< open event streams (pages) in all
   /// Event streams one client address may hold; its oldest is ended for a new one (a reloaded
   /// or second page replaces its first; one address cannot take every slot).
   int streams_per_client = 2;
+  /// Open connections in all; at the cap a new one replaces the oldest that has not sent a
+  /// complete request yet (so idle floods cannot lock out a new page), else it is refused.
+  int connections = 256;
+  int connections_per_client = 32;  ///< open connections of one client address
+  /// [ms] a request line and its headers must be complete this long after the connection opened
+  /// or the previous answer was sent (slowloris; also the keep-alive idle time). The body, if
+  /// any, must follow within the same deadline.
+  int header_timeout_ms = 2000;
 };
+
+/// Fixed bounds (docs/display.md): longer targets are answered 414, larger header sections
+/// 431, larger bodies 413; an answer a client does not take within kWriteTimeout ends it.
+inline constexpr std::size_t kMaxTarget = 8 * 1024;        // [bytes]
+inline constexpr std::size_t kMaxHeaderBytes = 16 * 1024;  // [bytes] request line + headers
+inline constexpr std::size_t kMaxBody = 64 * 1024;         // [bytes]
+inline constexpr std::chrono::milliseconds kWriteTimeout{2000};
 
 class DisplayHttpServer {
  public:
@@ -70,29 +90,18 @@ class DisplayHttpServer {
   DisplayHttpServer(const DisplayHttpServer&) = delete;
   DisplayHttpServer& operator=(const DisplayHttpServer&) = delete;
 
-  /// Starts serving on its own thread; returns once the server accepts connections.
+  /// Starts serving on its own threads; connections are accepted once this returns.
   void start();
-  /// Closes the listening socket and joins every worker. Call hub.close() first so open event
-  /// streams end. Idempotent.
+  /// Closes the listening socket and every connection, joins the threads. Call hub.close()
+  /// first so open event streams end with a clean last chunk. Idempotent.
   void stop();
 
-  int port() const { return port_; }
-  int streams() const { return streams_.load(); }
-  std::uint64_t requests() const { return requests_.load(); }
-
- private:
-  void serve_assets();     // the page, its scripts and styles
-  void serve_api();        // /api/layout, /healthz
-  void serve_events();     // /events: the frame stream (server-sent events)
-  void serve_joystick();   // POST /api/joystick
-  void listen(const HttpConfig& config);
+  int port() const;
 
   struct Impl;
-  std::unique_ptr<Impl> impl_;
-  int port_ = 0;
-  std::thread thread_;
-  std::atomic<int> streams_{0};
-  std::atomic<std::uint64_t> requests_{0};
+
+ private:
+  std::shared_ptr<Impl> impl_;
 };
 
 }  // namespace coteach::display

@@ -32,7 +32,7 @@ struct DisplayConfig {
   std::filesystem::path record_file;    ///< JSON lines, one per instruction; empty = none
   int status_period_ms = 1000;          ///< [ms]
   bool http_enabled = true;             ///< serve the operator page
-  HttpConfig http;                      ///< http_bind, http_port, http_threads
+  HttpConfig http;                      ///< http_bind, http_port, http_streams, limits
   std::string mode = "bars";            ///< default guidance: "bars", "circles" or "none"
   std::filesystem::path robot;          ///< robot description; empty = the built-in excavator
   std::string pattern = "iso";          ///< control pattern the bars follow

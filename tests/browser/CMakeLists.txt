@@ -1,7 +1,7 @@
 # Operator display tier (docs/display.md): the view logic without a browser (unit) and browser
 # tests: the real coteach-display serving its page to a headless Debian Chromium driven by
-# playwright-core, fed over loopback DDS by coteach-display-feeder (browser). DDS domains 200-209
-# (200-206 here; 208-209: the simulator's joystick topic, tests/dds/test_sim_joystick.cpp).
+# playwright-core, fed over loopback DDS by coteach-display-feeder (browser). DDS domains 140-159,
+# one per case (tests/dds/test_dds_util.hpp lists every range).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -24,8 +24,8 @@ target_link_libraries(coteach-display-feeder PRIVATE coteach_app coteach_dds
 # a message; nothing is skipped silently.
 find_program(COTEACH_NODE node)
 set(browser_cases bars circles none stale reconnect rate input layout connection guidance http
-  grayscale restart)
-set(browser_domain 200)
+  grayscale restart flood)
+set(browser_domain 140)
 foreach(case IN LISTS browser_cases)
   if(COTEACH_NODE)
     add_test(NAME browser.${case}

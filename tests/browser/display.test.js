@@ -4,7 +4,7 @@
 // publishes instructions and joystick samples over loopback DDS. One case per run:
 //
 //   node display.test.js --case bars|circles|none|stale|reconnect|rate|input|layout|connection|
-//        guidance|http|grayscale|restart --domain N
+//        guidance|http|flood|grayscale|restart --domain N
 //        --display EXE --feeder EXE --robot excavator.yaml --out DIR [--docs-images DIR]
 //        [--coteach EXE --policy-server EXE --sim EXE]   (restart)
 //
@@ -835,6 +835,106 @@ cases.http = async ({ ctx, feeder }) => {
   }
   log('oversized requests answered ' + codes.join(','));
   check(codes.every((c, i) => c === [414, 413, 411][i % 3]), 'oversized: 414 / 413 / 411 each time: ' + codes);
+  return display;
+};
+
+// Hostile connections (docs/display.md, "HTTP interface"): idle floods from one address and
+// from many, slowloris, and 1 MB URLs. Each time a new page must still go live and /healthz
+// must answer, the attackers' connections must be closed by the server within the header
+// deadline, and refusals must be the same every time.
+const net = require('net');
+function rawSocket(port, localAddress) {
+  return new Promise((resolve) => {
+    const s = { closedAt: null, openedAt: Date.now(), data: '' };
+    s.sock = net.connect({ host: '127.0.0.1', port, localAddress }, () => resolve(s));
+    s.sock.on('data', (d) => { s.data += d.toString(); });
+    s.sock.on('close', () => { s.closedAt = Date.now(); });
+    s.sock.on('error', () => { if (s.closedAt === null) s.closedAt = Date.now(); resolve(s); });
+  });
+}
+async function timedHealth(url) {
+  const t0 = Date.now();
+  const r = await httpRequest(url + 'healthz');
+  check(r.status === 200, 'healthz answered ' + r.status);
+  return { ms: Date.now() - t0, h: JSON.parse(r.body) };
+}
+function rssKb(pid) {
+  const m = fs.readFileSync(`/proc/${pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/);
+  return Number(m[1]);
+}
+
+cases.flood = async ({ ctx, feeder }) => {
+  const display = await startDisplay('mode: bars\n');
+  await feeder.send('wait-matched');
+  await feeder.instruction(INSTRUCTION);
+  await feeder.joystick(JOY_ALL_RIGHT);
+  const goLive = async (what) => {
+    const t0 = Date.now();
+    const page = await livePage(ctx, display);
+    await until(async () => (await page.getAttribute('#conn', 'data-state')) === 'live', 3000,
+                'a new page live during ' + what);
+    const ms = Date.now() - t0;
+    await page.close();
+    return ms;
+  };
+  // 1. Idle flood from one address: 200 connections that send nothing.
+  const idle = [];
+  for (let i = 0; i < 200; i++) idle.push(rawSocket(display.port, '127.0.0.2'));
+  const flood1 = await Promise.all(idle);
+  await sleep(200);
+  const h1 = await timedHealth(display.url);
+  const live1 = await goLive('an idle flood');
+  log(`idle flood (200 from one address): healthz ${h1.ms} ms, page live in ${live1} ms, ` +
+      `connections ${h1.h.connections}, refused ${h1.h.refused_connections}`);
+  check(h1.ms < 1000, 'healthz within 1 s during an idle flood: ' + h1.ms);
+  check(h1.h.refused_connections >= 160, 'one address held to its share: ' + JSON.stringify(h1.h));
+  await until(() => flood1.every((x) => x.closedAt !== null), 4000, 'idle connections closed');
+  const held1 = Math.max(...flood1.map((x) => x.closedAt - x.openedAt));
+  log(`idle connections closed by the server after at most ${held1} ms`);
+  check(held1 <= 3000, 'idle connections closed within the 2 s header deadline (+1 s): ' + held1);
+  // 2. Slowloris: 20 connections from one address, a header line every 0.5 s.
+  const slow = await Promise.all(Array.from({ length: 20 }, () => rawSocket(display.port, '127.0.0.3')));
+  for (const x of slow) x.sock.write('GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n');
+  const drip = setInterval(() => {
+    for (const x of slow) if (x.closedAt === null) x.sock.write('X-Slow: 1\r\n');
+  }, 500);
+  await sleep(700);
+  const h2 = await timedHealth(display.url);
+  const live2 = await goLive('slowloris');
+  try {
+    await until(() => slow.every((x) => x.closedAt !== null), 5000, 'slowloris connections closed');
+  } finally {
+    clearInterval(drip);
+  }
+  const held2 = Math.max(...slow.map((x) => x.closedAt - x.openedAt));
+  log(`slowloris (20, a line every 0.5 s): healthz ${h2.ms} ms, page live in ${live2} ms, ` +
+      `closed after at most ${held2} ms, answered ${slow.filter((x) => x.data).length}`);
+  check(h2.ms < 1000 && held2 <= 3000, 'slowloris cut at the header deadline');
+  check(slow.every((x) => x.data === ''), 'no answer to a request whose headers never ended');
+  // 3. Idle flood from many addresses, more than the global cap (256).
+  const many = [];
+  for (let i = 0; i < 300; i++) many.push(rawSocket(display.port, `127.0.1.${1 + (i % 20)}`));
+  const flood3 = await Promise.all(many);
+  await sleep(200);
+  const h3 = await timedHealth(display.url);
+  const live3 = await goLive('an idle flood from 20 addresses');
+  log(`idle flood (300 from 20 addresses): healthz ${h3.ms} ms, page live in ${live3} ms, ` +
+      `connections ${h3.h.connections}`);
+  check(h3.ms < 1000, 'healthz within 1 s at the global cap');
+  check(h3.h.connections <= 256 + 4, 'the global cap holds: ' + h3.h.connections);
+  await until(() => flood3.every((x) => x.closedAt !== null), 4000, 'many-address flood closed');
+  // 4. 1 MB URLs: 414 every time, and the memory they cost is given back.
+  const rss0 = rssKb(display.proc.pid);
+  const codes = [];
+  for (let i = 0; i < 30; i++) {
+    codes.push((await httpRequest(display.url + 'x?' + 'a'.repeat(1024 * 1024))).status);
+  }
+  const rss1 = rssKb(display.proc.pid);
+  log(`30 URLs of 1 MB answered ${[...new Set(codes)].join(',')}; resident ${rss0} -> ${rss1} kB`);
+  check(codes.every((c) => c === 414), '1 MB URL: 414 every time: ' + codes);
+  check(rss1 - rss0 < 8 * 1024, 'no growth over 8 MB from 30 large URLs');
+  const h4 = await timedHealth(display.url);
+  check(h4.h.status !== undefined, 'still serving');
   return display;
 };
 

@@ -43,8 +43,10 @@ inline void remove_shm_leftovers(int domain) {
 }
 
 /// Domain ids of the DDS tests; every test has its own, so tests can run in parallel. Ranges
-/// (Fast DDS allows 0..232): 171-179 pub/sub, 180-199 service bench tests, 200-209 browser display
-/// tests, 210-219 performance bench, 220-229 demo and recovery tests.
+/// (Fast DDS allows 0..232): 140-159 browser display tests (tests/browser/CMakeLists.txt, one
+/// per case), 171-179 pub/sub, 180-199 service bench tests, 200-209 the display tier's DDS tests
+/// (208-209 the simulator's joystick topic), 210-219 performance bench, 220-229 demo and
+/// recovery tests.
 enum TestDomain : int {
   kDomainRoundTrip = 171,
   kDomainLatestLateJoin = 172,

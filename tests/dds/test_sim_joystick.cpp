@@ -29,8 +29,8 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using dds::Clock;
 
-// Domains of the display tier's reserved range 200-209 (test_dds_util.hpp); 200-206: browser
-// tests (tests/browser/CMakeLists.txt).
+// Domains of the display tier's DDS range 200-209 (test_dds_util.hpp; the browser tests use
+// 140-159).
 constexpr int kDomainSimReplayJoystick = 208;
 constexpr int kDomainSimJoystickMode = 209;
 const fs::path kRobotFile = fs::path(COTEACH_SOURCE_DIR) / "config/robots/excavator.yaml";

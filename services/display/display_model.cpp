@@ -77,6 +77,7 @@ nlohmann::ordered_json instruction_json(const msg::Instruction& m) {
                  {"time_remaining", t.time_remaining()}};
   j["next_primitive"] = m.next_primitive();
   j["plan_event"] = m.plan_event();
+  j["from_object"] = m.from_object();
   return j;
 }
 
@@ -98,6 +99,7 @@ msg::Instruction bounded(const msg::Instruction& in) {
   m.next_primitive(cut(m.next_primitive()));
   m.plan_event(cut(m.plan_event()));
   m.target().object(cut(m.target().object()));
+  m.from_object(cut(m.from_object()));
   return m;
 }
 

@@ -323,8 +323,11 @@ void fill_sticks(Frame& f, const Layout& layout) {
 void fill_target(Frame& f, const Layout& layout, const msg::Instruction& instruction,
                  const ViewOptions& o) {
   f.plan_event = instruction.plan_event();
-  const TargetView t = target_view(instruction.target());
+  TargetView t = target_view(instruction.target());
   if (!t.timed && t.subgoal < 0) return;
+  if (!t.object.empty()) {
+    t.phase = (instruction.from_object() == t.object ? "at " : "to ") + t.object;
+  }
   f.until_text = until_text(t, o.tool_name);
   f.target = t;
   f.next_primitive = instruction.next_primitive();
@@ -421,6 +424,7 @@ nlohmann::ordered_json frame_json(const Frame& f) {
     const TargetView& t = *f.target;
     j["target"] = {{"subgoal", t.subgoal},
                    {"object", t.object},
+                   {"phase", t.phase},
                    {"pose", state_json(t.pose)},
                    {"offset", state_json(t.offset)},
                    {"distance", optional_json(t.distance)},

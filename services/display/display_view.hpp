@@ -117,6 +117,10 @@ struct StickView {
 struct TargetView {
   std::int32_t subgoal = -1;
   std::string object;                 ///< task object name, "" when unknown
+  /// The phase in words: "at <object>" while the plan works at the target's object (the last
+  /// subgoal reached is there too), "to <object>" while it leads there from another; "" when
+  /// the object is unknown.
+  std::string phase;
   double pose[4] = {0, 0, 0, 0};      ///< target in the object frame: x, y, z [m], pitch [rad]
   double offset[4] = {0, 0, 0, 0};    ///< target minus current, same frame
   std::optional<double> distance;     ///< [m] still to go; none when not finite

@@ -83,6 +83,9 @@ void fill_instruction(const Instruction& in, const RobotModel& robot, const Cont
   out.next_primitive(in.next_ranked.empty() ? ""
                                             : primitive_to_string(in.next_ranked.front(), dof));
   out.plan_event(plan_event_name(in.event));
+  out.from_object(t.subgoal >= 0 && in.from_object < object_names.size()
+                      ? object_names[in.from_object]
+                      : "");
 }
 
 msg::Instruction instruction_message(const std::string& robot_id, const Answer& a,

@@ -329,7 +329,7 @@ const INSTRUCTION = {
   target: { subgoal: 3, object: 'truck', pose: { x: 0.1, y: 0, z: 0.35, pitch: -0.4 },
             offset: { x: 0.08, y: 0, z: 0.09, pitch: -0.2 }, distance: 0.12, pitch_error: -0.2,
             progress: 0.4, timed: false, time_remaining: 0 },
-  next_primitive: '2232', plan_event: 'arrived',
+  next_primitive: '2232', plan_event: 'arrived', from_object: 'pile',
 };
 const withTarget = (target) => ({ ...INSTRUCTION, target: { ...INSTRUCTION.target, ...target } });
 const ax = (stick, axis, deflection) => ({ stick, axis, deflection });
@@ -359,8 +359,13 @@ cases.bars = async ({ ctx, feeder }) => {
   check(await page.evaluate(() => document.body.dataset.mode) === 'bars', 'default mode from config');
   await until(async () => (await bar(page, 'right', 'y')).state === 'mismatch', 3000, 'boom mismatch');
   check(await page.textContent('#policy') === 'v7', 'policy version shown');
-  check(await page.textContent('#target') === 'truck', 'target object shown');
+  check(await page.textContent('#target') === 'To truck', 'phase shown: toward the target object');
   await until(async () => !(await staleShown(page)), 2000, 'no stale banner while fed');
+  // Once the plan has reached a subgoal at the truck, the phase is work there.
+  await feeder.instruction({ ...INSTRUCTION, from_object: 'truck' });
+  await until(async () => (await page.textContent('#target')) === 'At truck', 2000, 'phase: at truck');
+  await feeder.instruction(INSTRUCTION);
+  await until(async () => (await page.textContent('#target')) === 'To truck', 2000, 'phase back');
   // Labels in the operator's words, on the side of the stick that does it.
   const ends = await page.$$eval('#bars .stick[data-stick="right"] .end', (e) => e.map((x) => x.className + ':' + x.textContent));
   check(ends.includes('end top:boom down') && ends.includes('end bottom:boom up') &&

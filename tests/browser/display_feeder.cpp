@@ -101,6 +101,7 @@ msg::Instruction parse_instruction(const std::string& robot_id, const nlohmann::
   m.target(std::move(t));
   m.next_primitive(j.value("next_primitive", std::string()));
   m.plan_event(j.value("plan_event", std::string("start")));
+  m.from_object(j.value("from_object", std::string()));
   return m;
 }
 

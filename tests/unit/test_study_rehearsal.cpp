@@ -124,3 +124,40 @@ TEST(Rehearsal, ExpertCycleComesFromTheDemonstrations) {
 }
 
 }  // namespace
+
+// The phase in words comes from the plan's objects (Instruction::from_object and the target's
+// object, docs/algorithms.md "Phase"): where the plant picks a load up, the screen says "at
+// pile"; where it dumps, "at truck", in both worlds. Nothing in the rule knows either object.
+TEST(Rehearsal, PhaseNamesTheObjectWhereThePlantWorks) {
+  for (const char* name : {"excavator", "backhoe"}) {
+    SCOPED_TRACE(name);
+    const sim::World& world = sim::world(name);
+    const InstructionPolicy policy = trained(world);
+    const auto index_of = [&](const std::string& object) {
+      const auto& n = policy.object_names;
+      return static_cast<std::size_t>(std::find(n.begin(), n.end(), object) - n.begin());
+    };
+    const std::size_t pile = index_of("pile"), truck = index_of("truck");
+    ASSERT_LT(pile, policy.object_names.size());
+    ASSERT_LT(truck, policy.object_names.size());
+    RehearsalConfig config;
+    config.placements = 6;
+    config.seed = 5;
+    std::size_t pickups = 0, dumps = 0, pickups_at_pile = 0, dumps_at_truck = 0;
+    rehearse(policy, world, config, 0.0, {}, [&](const RehearsalSample& s) {
+      const Instruction& in = *s.instruction;
+      const bool at = in.from_object == in.target.object;
+      if (s.event == sim::PlantEvent::kPickup) {
+        ++pickups;
+        pickups_at_pile += at && in.from_object == pile;
+      } else if (s.event == sim::PlantEvent::kDump) {
+        ++dumps;
+        dumps_at_truck += at && in.from_object == truck;
+      }
+    });
+    ASSERT_GE(pickups, 12u);
+    ASSERT_GE(dumps, 12u);
+    EXPECT_GE(pickups_at_pile, pickups * 9 / 10) << pickups_at_pile << " of " << pickups;
+    EXPECT_GE(dumps_at_truck, dumps * 9 / 10) << dumps_at_truck << " of " << dumps;
+  }
+}

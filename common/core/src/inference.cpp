@@ -376,6 +376,7 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
                            const Eigen::VectorXd& q) {
   from_ = from;
   plan_prev_ = prev;
+  out_.from_object = policy_.subgoals[from].object;
   std::vector<Candidate> cands;
   candidates_at(from, prev, q, -1, cands);
   if (!cands.empty()) {
@@ -718,6 +719,7 @@ void Instructor::adopt_operator_move(const Eigen::VectorXd& q) {
     });
     if (own != cands.end()) {
       from_ = here;
+      out_.from_object = policy_.subgoals[here].object;
       plan_prev_ = previous_;
       instruct(*own, cands, PlanEvent::kAdopted, q);
     }

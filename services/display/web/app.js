@@ -380,7 +380,9 @@
     announce(c);
     // Values that belong to live guidance only: a dash otherwise.
     text($('policy'), live && f.policy_version ? 'v' + f.policy_version : '–');
-    text($('target'), live && f.target && f.target.object ? f.target.object : '–');
+    // The phase in words ("At pile", "To truck"), learned from the plan's objects.
+    const phase = live && f.target ? f.target.phase || f.target.object : '';
+    text($('target'), phase ? phase[0].toUpperCase() + phase.slice(1) : '–');
     text($('robot'), f && f.robot_id ? f.robot_id : '–');
 
     const banner = $('stale');

@@ -69,6 +69,10 @@ struct Instruction {
   bool erroneous = false;          ///< the operator's current primitive is an erroneous action
   bool changed = false;            ///< instructed differs from the previous sample's
   PlanEvent event = PlanEvent::kStart;  ///< why the instruction last changed
+  /// Object of the subgoal the plan last reached (index into the policy's object list). With
+  /// target.object it names the phase: "at <object>" when the two are equal (working there),
+  /// "to <target object>" otherwise (docs/algorithms.md, section 4, "Phase").
+  std::size_t from_object = 0;
 };
 
 /// The task objects in the policy's order (InstructionPolicy::object_names), matched by name

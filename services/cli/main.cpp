@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "validators.hpp"
 #include "rehearse_command.hpp"
+#include "report_command.hpp"
 #include "security_command.hpp"
 #include "study_command.hpp"
 #include "coteach/dds/topic_table.hpp"
@@ -167,6 +168,7 @@ int main(int argc, char** argv) {
   // `coteach study` (simulated teaching study) registers its own options.
   cli::StudyCommand study(app);
   cli::RehearseCommand rehearse(app);
+  cli::ReportCommand report(app);
   cli::SecurityCommand security(app);
   CLI::App* c_topics = app.add_subcommand(
       "topics", "print the topic table (names, types, QoS, publishers, subscribers) as Markdown");
@@ -195,6 +197,7 @@ int main(int argc, char** argv) {
     if (*c_cal) return cli::calibrate(cal);
     if (study.selected()) return study.run();
     if (rehearse.selected()) return rehearse.run();
+    if (report.selected()) return report.run();
     if (security.selected()) return security.run();
     if (*c_topics) {
       std::cout << coteach::dds::topic_table_markdown();

@@ -51,3 +51,24 @@ foreach(case IN LISTS browser_cases)
 endforeach()
 # The update rate is measured in the page: nothing else of the suite runs meanwhile.
 set_tests_properties(browser.rate PROPERTIES PROCESSORS 2)
+
+# `coteach report` (docs/report.md): its data preparation and page text without programs or a
+# browser (unit), and the written page in Chromium: it loads with no console error and makes no
+# request outside 127.0.0.1 (browser.report; served from a loopback HTTP server in the test).
+add_executable(test_report_data test_report_data.cpp)
+target_link_libraries(test_report_data PRIVATE coteach_report coteach_sim coteach_io
+  GTest::gtest_main)
+target_compile_definitions(test_report_data PRIVATE COTEACH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_report_data DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
+if(COTEACH_NODE)
+  add_test(NAME browser.report
+    COMMAND ${COTEACH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/report.test.js
+            --coteach $<TARGET_FILE:coteach>
+            --out ${CMAKE_CURRENT_BINARY_DIR}/out/report)
+else()
+  add_test(NAME browser.report COMMAND sh -c
+    "echo 'browser tests need node (Debian nodejs; deploy/test.sh installs it)' >&2; exit 1")
+endif()
+set_tests_properties(browser.report PROPERTIES LABELS browser TIMEOUT 90
+  WORKING_DIRECTORY ${display_test_dir} ENVIRONMENT_MODIFICATION "${display_test_env}"
+  RESOURCE_LOCK coteach_browser)

@@ -8,6 +8,9 @@ endforeach()
 if(TARGET bench_study)
   target_link_libraries(bench_study PRIVATE coteach_study)
 endif()
+if(TARGET bench_subgoals)  # DPMIRL and BNIRL side by side; rehearses their policies
+  target_link_libraries(bench_subgoals PRIVATE coteach_study)
+endif()
 
 # bench_dds: the DDS services as processes (docs/performance.md, "DDS services"); a plain main
 # in bench_dds.cpp, one file per measurement (dds_round_trip, dds_hot_swap, dds_memory), the

@@ -5,6 +5,7 @@ add_library(coteach_core STATIC
   src/segmentation.cpp
   src/dpmeans.cpp
   src/dpmirl.cpp
+  src/bnirl.cpp
   src/policy.cpp
   src/inference.cpp
   src/evaluation.cpp

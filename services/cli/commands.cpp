@@ -156,6 +156,9 @@ PolicyParams resolve_params(const ParamOverrides& o) {
                                : *o.class_fit == "kmeans" ? ClassFit::kKMeans
                                                           : ClassFit::kAuto;
   }
+  if (o.subgoals) {
+    p.subgoal_method = *o.subgoals == "bnirl" ? SubgoalMethod::kBnirl : SubgoalMethod::kDpmirl;
+  }
   try {
     io::validate_policy_params(p, "command line");
   } catch (const io::InputError& e) {
@@ -222,6 +225,11 @@ int train(const fs::path& manifest, const fs::path& out, const ParamOverrides& o
   const io::Dataset ds = io::load_dataset(manifest);
   io::refuse_overwriting_input(out, "--out");
   spdlog::info("training on {} demonstrations", ds.demos.size());
+  if (params.subgoal_method == SubgoalMethod::kBnirl) {
+    const BnirlParams& b = params.bnirl;
+    spdlog::info("subgoals: BNIRL (alpha {} /m, eta_crp {}, {} sweeps, burn-in {}, seed {})",
+                 b.alpha, b.crp_concentration, b.iterations, b.burn_in, b.seed);
+  }
   InstructionPolicy policy = train_policy(ds.robot, ds.demos, params);
   policy.robot_hash = io::robot_hash(ds.robot);
   spdlog::info("segmentation class fit: {}",

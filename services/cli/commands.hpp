@@ -41,6 +41,7 @@ struct ParamOverrides {
   std::optional<std::filesystem::path> config;
   std::optional<double> eta, min_duration, lambda, pitch_weight, smoothing;
   std::optional<std::string> class_fit;  ///< "kmeans", "em" or "auto" (checked by the flag)
+  std::optional<std::string> subgoals;   ///< train: "dpmirl" or "bnirl" (checked by the flag)
 };
 PolicyParams resolve_params(const ParamOverrides& o);
 

@@ -92,6 +92,9 @@ void add_file_commands(CLI::App& app, FileCommands& f) {
       ->check(regular_file());
   f.train->add_option("--out", f.out, "policy file (YAML)")->required()->check(non_empty());
   add_param_flags(f.train, f.params);
+  f.train->add_option("--subgoals", f.params.subgoals,
+                      "subgoal learner: dpmirl (the default) or bnirl (docs/algorithms.md)")
+      ->check(CLI::IsMember({"dpmirl", "bnirl"}));
 
   f.instruct =
       app.add_subcommand("instruct", "replay demonstrations through the policy (JSON lines)");

@@ -224,6 +224,31 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
   }
 }
 
+// The subgoals and each segment's subgoal (dataset order) by the learner params asks for.
+DpmirlResult learn_subgoals(std::span<const SegmentedDemo> demos, std::size_t n_objects,
+                            const PolicyParams& params, TrainingReport* report) {
+  if (params.subgoal_method == SubgoalMethod::kDpmirl) {
+    std::vector<DpmirlInput> inputs;
+    for (const SegmentedDemo& d : demos) {
+      for (const auto& s : d.segments) inputs.push_back({s.start_pose, d.objects});
+    }
+    return dpmirl(inputs, n_objects, params.dpmirl);
+  }
+  // BNIRL's action: the motion from a segment's start to the next segment's start; the last
+  // segment of a demo has no successor and is taken as ending where it started.
+  std::vector<BnirlInput> inputs;
+  for (const SegmentedDemo& d : demos) {
+    for (std::size_t i = 0; i < d.segments.size(); ++i) {
+      const Pose& end = d.segments[i + 1 < d.segments.size() ? i + 1 : i].start_pose;
+      inputs.push_back({d.segments[i].start_pose, end, d.objects});
+    }
+  }
+  BnirlResult b = bnirl(inputs, n_objects, params.bnirl, params.dpmirl);
+  DpmirlResult out{b.subgoals, b.assignment};
+  if (report) report->bnirl = std::move(b);
+  return out;
+}
+
 }  // namespace
 
 InstructionPolicy train_policy_from_segments(const RobotModel& robot,
@@ -249,15 +274,14 @@ InstructionPolicy train_policy_from_segments(const RobotModel& robot,
   for (const auto& o : demos[0].objects) p.object_names.push_back(o.name);
   p.segmentation = model;
 
-  std::vector<DpmirlInput> inputs;
   for (const SegmentedDemo& d : demos) {
-    for (const auto& s : d.segments) inputs.push_back({s.start_pose, d.objects});
     p.summary.samples += d.samples;
     p.summary.segments += d.segments.size();
     p.summary.duration += d.duration;
   }
   p.summary.demos = demos.size();
-  DpmirlResult dp = dpmirl(inputs, n_objects, params.dpmirl);
+  if (report) report->bnirl = BnirlResult{};
+  DpmirlResult dp = learn_subgoals(demos, n_objects, params, report);
   p.subgoals = dp.subgoals;
 
   std::map<PrimitiveCode, std::size_t> index = fill_primitives(p, demos);

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "coteach/core/bnirl.hpp"
 #include "coteach/core/demonstration.hpp"
 #include "coteach/core/dpmirl.hpp"
 #include "coteach/core/primitive.hpp"
@@ -46,6 +47,11 @@ struct PolicyParams {
   /// fit_segmentation chose (kKMeans or kEm), as its segmentation model does.
   SegmentationParams segmentation = {.class_fit = ClassFit::kAuto};
   DpmirlParams dpmirl;
+  /// The subgoal learner: DPMIRL (the paper's, the default) or the BNIRL baseline
+  /// (docs/algorithms.md, §2b). BNIRL uses dpmirl.pitch_weight and dpmirl.covariance_floor too.
+  /// Neither is written to the policy file: both give the same subgoals and assignment format.
+  SubgoalMethod subgoal_method = SubgoalMethod::kDpmirl;
+  BnirlParams bnirl;
   /// Additive (Lidstone) smoothing added to every off-diagonal transition count.
   double smoothing = 0.1;
   /// An operator primitive is erroneous when its smoothed probability from here is below this.
@@ -129,7 +135,8 @@ Eigen::MatrixXd smoothed_transitions(const Eigen::MatrixXd& counts, double smoot
 /// What training saw, for reports.
 struct TrainingReport {
   std::vector<std::vector<Segment>> segments;  ///< per demo
-  DpmirlResult dpmirl;
+  DpmirlResult dpmirl;  ///< the subgoal learner's subgoals and assignment, whichever ran
+  BnirlResult bnirl;    ///< with SubgoalMethod::kBnirl, its whole result (the sampler's trace)
 };
 
 /// Joint velocity statistics of a run of samples: count, per-joint mean [rad/s] and sum of

@@ -27,6 +27,17 @@ SegmentationModel two_joint_classes() {
   return m;
 }
 
+// A 2-joint policy on the one object "o" with the classes above, nothing learned yet.
+InstructionPolicy empty_policy(const RobotModel& robot) {
+  InstructionPolicy p;
+  p.robot_name = robot.name;
+  p.dof = 2;
+  p.object_names = {"o"};
+  p.segmentation = two_joint_classes();
+  p.params.segmentation = p.segmentation.params;
+  return p;
+}
+
 // A subgoal at the tool pose of joint positions q [rad], sd 1 cm in x, y, z, 0.055 rad in pitch.
 Subgoal subgoal_at(const RobotModel& robot, const TaskObject& object, Eigen::Vector2d q) {
   Subgoal g;
@@ -67,12 +78,7 @@ const std::vector<TaskObject>& objects() {
 //   pi(S0): after 32: 12 x8; after 23: 21 x5, 11 x3; after 11, 12, 21: nothing;
 //   pi(T1): after 12: 21 x6, 23 x4, 32 x2, 11 x1.
 InstructionPolicy hand_policy(const RobotModel& robot) {
-  InstructionPolicy p;
-  p.robot_name = robot.name;
-  p.dof = 2;
-  p.object_names = {"o"};
-  p.segmentation = two_joint_classes();
-  p.params.segmentation = p.segmentation.params;
+  InstructionPolicy p = empty_policy(robot);
   p.primitives = {primitive("11", 0.5, 0.5), primitive("12", 0.5, 0.0), primitive("21", 0.0, 0.5),
                   primitive("23", 0.0, -0.5), primitive("32", -0.5, 0.0)};
   const TaskObject& o = objects()[0];
@@ -564,12 +570,7 @@ TEST(InferenceRules, ArrivalComesTheMeasuredReactionTimeEarly) {
 //   theta 0.060: 1.80 < 2.773 -> stays S0;   0.070: 3.60 -> S1;
 //   theta 0.040: -1.80 -> stays S1;          0.030: -3.60 -> S0.
 InstructionPolicy two_subgoals(const RobotModel& robot, double gate) {
-  InstructionPolicy p;
-  p.robot_name = robot.name;
-  p.dof = 2;
-  p.object_names = {"o"};
-  p.segmentation = two_joint_classes();
-  p.params.segmentation = p.segmentation.params;
+  InstructionPolicy p = empty_policy(robot);
   p.params.gate_mahalanobis2 = gate;
   p.primitives = {primitive("12", 0.5, 0.0), primitive("32", -0.5, 0.0)};
   const TaskObject& o = objects()[0];
@@ -646,6 +647,74 @@ TEST(EvaluationRules, TopThreeCountsTheThirdRankAndTopOneOnlyTheFirst) {
   p.global_counts(k12, k11) = 3;  // 21, 23, 11 now; 32 fourth
   const EvaluationResult fourth = evaluate_next_primitive(p, robot, held);
   EXPECT_EQ(fourth.baseline.top3, 0u);
+}
+
+// The first plan of an episode starts from the posterior over subgoals with the experts' first
+// subgoals as the prior (section 4.1). S0 at q = 0, S1 at q = (0.4, 0), each with edges that
+// lead to the other (S0: 12 -> S1, S1: 32 -> S0). From q0 = 0.195 rad the tool is 0.0585 m from
+// S0 and 0.0615 m from S1 (sd 1 cm): squared distances 34.2 and 37.8, so S0 is more likely by
+// half the difference, 1.8 in log. With no start counts the plan starts at S0 (instructs 12);
+// with 50 demos starting at S1 the prior's log(51 / 1) = 3.9 outweighs it (instructs 32).
+TEST(InferenceRules, AnEpisodeStartsWhereTheExpertsStarted) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = two_subgoals(robot, 100.0);
+  p.subgoals[1] = subgoal_at(robot, objects()[0], Eigen::Vector2d(0.4, 0));
+  p.edges = {edge(0, "12", 1), edge(1, "32", 0)};
+  for (const double starts_at_s1 : {0.0, 50.0}) {
+    p.subgoal_start_counts = Eigen::Vector2d(0.0, starts_at_s1);
+    Session s(p, robot);
+    s.q = Eigen::Vector2d(0.195, 0.0);
+    const Instruction& first = s.run("22", 1);
+    EXPECT_EQ(first.event, PlanEvent::kStart);
+    EXPECT_EQ(first.instructed, code(starts_at_s1 > 0 ? "32" : "12")) << starts_at_s1;
+  }
+}
+
+// A loop the experts leave is left (section 4.6): A at q = 0, B at (0.5, 0), C at (0, 0.5).
+// Pi and pi(X) favour A -> B -> A (10 : 1 over A -> C), so following the most likely move
+// goes round A, B, A, B ... for ever. A subgoal reached twice in one visit to its object is
+// not led to again: after B's second arrival the plan goes on to C. The follower here moves
+// with the instructed primitive, one sample late.
+TEST(InferenceRules, ALoopTheExpertsLeaveIsLeft) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = empty_policy(robot);
+  p.primitives = {primitive("12", 0.5, 0.0), primitive("21", 0.0, 0.5), primitive("32", -0.5, 0.0)};
+  enum : Eigen::Index { i12 = 0, i21 = 1, i32 = 2 };
+  enum : std::size_t { A = 0, B = 1, C = 2 };
+  for (const Eigen::Vector2d& q : {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.5, 0),
+                                  Eigen::Vector2d(0, 0.5)}) {
+    p.subgoals.push_back(subgoal_at(robot, objects()[0], q));
+  }
+  p.subgoal_counts = Eigen::MatrixXd::Zero(3, 3);
+  p.subgoal_counts(A, B) = 10;
+  p.subgoal_counts(A, C) = 1;
+  p.subgoal_counts(B, A) = 10;
+  p.subgoal_start_counts = Eigen::Vector3d(1, 0, 0);
+  p.transition_counts.assign(3, Eigen::MatrixXd::Zero(3, 3));
+  p.transition_counts[A](i32, i12) = 10;
+  p.transition_counts[A](i32, i21) = 1;
+  p.transition_counts[B](i12, i32) = 10;
+  p.global_counts = Eigen::MatrixXd::Zero(3, 3);
+  p.edges = {edge(A, "12", B), edge(A, "21", C), edge(B, "32", A)};
+  Instructor ins(p, robot, "iso");
+  ins.reset(objects());
+  Eigen::Vector2d q = Eigen::Vector2d::Zero();
+  Eigen::Vector2d v = Eigen::Vector2d::Zero();
+  int arrivals_at_b = 0;
+  int previous_target = -1;
+  bool went_to_c = false;
+  for (int n = 0; n < 250 && !went_to_c; ++n) {  // 10 s
+    const Instruction& in = ins.step(0.04 * n, q.data(), v.data());
+    if (in.target.subgoal != previous_target && previous_target == static_cast<int>(B)) {
+      ++arrivals_at_b;
+    }
+    previous_target = in.target.subgoal;
+    went_to_c = in.target.subgoal == static_cast<int>(C);
+    q += 0.04 * v;
+    v = velocity_of(primitive_to_string(in.instructed, 2).c_str());
+  }
+  EXPECT_TRUE(went_to_c) << "still going round A-B after 10 s";
+  EXPECT_EQ(arrivals_at_b, 2);
 }
 
 }  // namespace

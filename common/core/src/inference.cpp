@@ -21,6 +21,9 @@ constexpr double kMinGain = 0.2;
 // [s] Slowest response to an instruction that still counts as a reaction to it (human choice
 // reaction times with a hydraulic machine's lag stay well below this).
 constexpr double kMaxReaction = 1.0;
+// A subgoal reached this many times in one visit to its object is not led to again in that
+// visit: the plan is going round a loop the experts leave (they go on to the next object).
+constexpr int kMaxVisits = 2;
 
 double wrap_angle(double a) {
   a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
@@ -132,6 +135,8 @@ void Instructor::reset(std::span<const TaskObject> objects) {
   candidate_ = current_ = previous_ = 0;
   candidate_samples_ = 0;
   from_ = 0;
+  visits_.assign(policy_.subgoal_count(), 0);
+  visits_object_ = std::numeric_limits<std::size_t>::max();
   plan_prev_ = 0;
   replaced_ = 0;
   replaced_at_ = -std::numeric_limits<double>::infinity();
@@ -262,7 +267,8 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
     std::size_t share = 0;
     for (std::size_t f = edge_begin_[from]; f < edge_begin_[from + 1]; ++f) {
       const SubgoalEdge& other = policy_.edges[f];
-      if (by_subgoal ? other.to == edge.to : other.primitive == edge.primitive) share += other.count;
+      const bool same = by_subgoal ? other.to == edge.to : other.primitive == edge.primitive;
+      if (same) share += other.count;
     }
     Candidate c;
     c.primitive = edge.primitive;
@@ -291,6 +297,9 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
     } else {
       if (only_target >= 0 && edge.to != static_cast<std::size_t>(only_target)) continue;
       if (excluded(edge.primitive) || blocked(i, q)) continue;
+      // A subgoal reached this often since the plan came to this object is a loop (k12 -> k14
+      // -> k12 ...) that the experts leave: do not lead back into it.
+      if (only_target < 0 && visits_[edge.to] >= kMaxVisits) continue;
       // Toward where the experts making this move arrived.
       const ObjectState point = policy_.subgoals[edge.to].mean + edge.arrival_offset;
       const double m2 = mahalanobis2(edge.to, point, pose);
@@ -377,6 +386,13 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
   from_ = from;
   plan_prev_ = prev;
   out_.from_object = policy_.subgoals[from].object;
+  if (why == PlanEvent::kArrived || why == PlanEvent::kStart) {
+    if (out_.from_object != visits_object_) {  // a new visit to an object: its loops start over
+      std::fill(visits_.begin(), visits_.end(), 0);
+      visits_object_ = out_.from_object;
+    }
+    ++visits_[from];
+  }
   std::vector<Candidate> cands;
   candidates_at(from, prev, q, -1, cands);
   if (!cands.empty()) {
@@ -547,7 +563,7 @@ const Instruction& Instructor::step(double time, const double* position, const d
 
   // The plan: do `instructed` until the target is reached (docs/algorithms.md, section 4).
   if (!started_) {
-    plan_from(static_cast<std::size_t>(most_likely), 0, PlanEvent::kStart, q);
+    plan_from(start_subgoal(pose, most_likely), current_, PlanEvent::kStart, q);
     started_ = true;
   } else if (out_.target.timed) {
     advance_timed(time, q, pose);
@@ -601,6 +617,29 @@ void Instructor::note_response() {
 
 // Subgoal likelihoods and regions: the active subgoal, with hysteresis. Returns the subgoal of
 // the previous sample and the most likely subgoal of this one, inside a region or not.
+// Where an episode's plan begins: the posterior over subgoals with the experts' first subgoals
+// as the prior (Pi's initial distribution, add-one smoothed), as in an HMM's first state. The
+// pose alone cannot tell a loaded bucket lifting off the pile from an empty one at rest there;
+// the experts' episodes all begin empty, so where they began weighs in.
+std::size_t Instructor::start_subgoal(const Pose& pose, int most_likely) const {
+  const Eigen::VectorXd& starts = policy_.subgoal_start_counts;
+  if (starts.size() != static_cast<Eigen::Index>(policy_.subgoal_count()) || starts.sum() <= 0.0) {
+    return static_cast<std::size_t>(most_likely);
+  }
+  const double total = starts.sum() + static_cast<double>(starts.size());
+  std::size_t best = static_cast<std::size_t>(most_likely);
+  double best_lp = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
+    const double prior = (starts[static_cast<Eigen::Index>(k)] + 1.0) / total;
+    const double lp = std::log(prior) + log_norm_[k] - 0.5 * mahalanobis2(k, pose);
+    if (lp > best_lp) {
+      best_lp = lp;
+      best = k;
+    }
+  }
+  return best;
+}
+
 std::pair<int, int> Instructor::update_subgoal(const Pose& pose) {
   int best = -1;
   double best_ll = -std::numeric_limits<double>::infinity();
@@ -626,7 +665,9 @@ std::pair<int, int> Instructor::update_subgoal(const Pose& pose) {
     }
   }
   if (active_ >= 0 && active_inside) {
-    if (best_in >= 0 && best_in != active_ && best_in_ll > active_ll + kHysteresis) active_ = best_in;
+    if (best_in >= 0 && best_in != active_ && best_in_ll > active_ll + kHysteresis) {
+      active_ = best_in;
+    }
   } else {
     active_ = best_in;
   }

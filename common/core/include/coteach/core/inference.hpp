@@ -33,7 +33,8 @@ const char* plan_event_name(PlanEvent e);  ///< "start", "arrived", ...
 struct InstructionTarget {
   int subgoal = -1;            ///< target subgoal, -1 = none yet
   std::size_t object = 0;      ///< its object, index into the policy's object list
-  ObjectState pose = ObjectState::Zero();  ///< target in the object's frame: x, y, z [m], pitch [rad]
+  /// Target in the object's frame: x, y, z [m], pitch [rad].
+  ObjectState pose = ObjectState::Zero();
   /// Target minus current pose in the object's frame: x, y, z [m], pitch [rad] (wrapped).
   ObjectState offset = ObjectState::Zero();
   double distance = 0.0;       ///< [m] position still to go (object frame, Euclidean)
@@ -148,7 +149,8 @@ class Instructor {
   Eigen::VectorXd next_probabilities(std::size_t k, PrimitiveCode prev) const;
   /// The experts' data has transitions out of `prev` at subgoal k.
   bool has_data(std::size_t k, PrimitiveCode prev) const;
-  void candidates_at(std::size_t from, PrimitiveCode prev, const Eigen::VectorXd& q, int only_target,
+  void candidates_at(std::size_t from, PrimitiveCode prev, const Eigen::VectorXd& q,
+                     int only_target,
                      std::vector<Candidate>& out, bool under_way = false) const;
   bool closed_loop(int target, const ObjectState& point, const Eigen::VectorXd& q,
                    Candidate& out) const;
@@ -166,6 +168,7 @@ class Instructor {
   bool debounce(double time);
   void note_response();
   std::pair<int, int> update_subgoal(const Pose& pose);  // previous subgoal, most likely
+  std::size_t start_subgoal(const Pose& pose, int most_likely) const;
   void judge_erroneous(bool had_instruction);
   void advance_timed(double time, const Eigen::VectorXd& q, const Pose& pose);
   void advance_toward_target(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
@@ -198,6 +201,8 @@ class Instructor {
   bool started_ = false;
   // plan
   std::size_t from_ = 0;              // subgoal the plan last reached
+  std::vector<int> visits_;           // per subgoal: arrivals since the plan came to its object
+  std::size_t visits_object_ = 0;     // the object of that visit
   PrimitiveCode plan_prev_ = 0;       // primitive that brought the plan there (0 = none)
   double since_ = 0.0;                // [s] when the instruction started
   double start_distance_ = 0.0;       // Mahalanobis distance to the target then

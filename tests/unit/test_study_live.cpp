@@ -3,8 +3,11 @@
 // what the instructions said about its actions.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "coteach/core/inference.hpp"
 #include "coteach/sim/excavator_sim.hpp"
+#include "coteach/sim/random.hpp"
 #include "coteach/study/live_operator.hpp"
 
 using namespace coteach;
@@ -84,4 +87,55 @@ TEST(LiveOperator, GuidedNoviceLoadsTheTruckAndCountsItsActions) {
   EXPECT_EQ(a.trajectory, b.trajectory);
   const LiveRun c = run(robot, policy, sim::Display::kBars, 8, 25 * 240);
   EXPECT_NE(a.trajectory, c.trajectory);
+}
+
+// The spill count of the simulator's summary (docs/study.md, "Spills in the demo"): a spill is
+// counted once per load released off the bed, on the sample of the release, and nowhere else;
+// the count starts at 0 with each session. Over several sessions it is not a constant.
+TEST(LiveOperator, CountsEachLoadReleasedOffTheBedOnceAsASpill) {
+  const RobotModel robot = sim::default_excavator();
+  StudyConfig config;
+  config.demos = 3;
+  const InstructionPolicy policy = train_study_policy(robot, config);
+  LiveOperator op(robot, config, sim::Display::kBars, 1);
+  Instructor instructor(policy, robot, config.pattern);
+  std::vector<std::size_t> per_session;
+  for (std::uint64_t session = 0; session < 8; ++session) {
+    const sim::TruckTask task = draw_task(robot, sim::derive_seed(1, session, 3));
+    op.begin(task);
+    op.show({});
+    instructor.reset(task.objects());
+    ASSERT_EQ(op.spills(), 0u);
+    std::size_t spills = 0, releases = 0;
+    double cycle_start = 0.0;
+    while (op.dumps() < 3 && op.plant().time() - cycle_start < config.max_cycle_time - 1e-9) {
+      const bool loaded = op.plant().judge().loaded();
+      const sim::PlantEvent e = op.step();
+      const sim::TaskJudge& judge = op.plant().judge();
+      if (loaded && !judge.loaded()) {
+        ++releases;
+        EXPECT_TRUE(e == sim::PlantEvent::kDump || e == sim::PlantEvent::kSpill);
+      }
+      if (e == sim::PlantEvent::kSpill) {
+        ++spills;
+        EXPECT_TRUE(loaded) << "a spill without a load at " << op.plant().time() << " s";
+        EXPECT_TRUE(!judge.over_bed() || judge.last_dump_height() < 0.0)
+            << "a spill over the bed at " << op.plant().time() << " s";
+      }
+      if (e == sim::PlantEvent::kDump) cycle_start = op.plant().time();
+      const Instruction& ins = instructor.step(op.plant().time(), op.plant().position().data(),
+                                               op.measured_velocity().data());
+      op.answer(ins.current, ins.erroneous);
+      op.show(ins.joystick);
+    }
+    EXPECT_EQ(releases, op.dumps() + spills);
+    EXPECT_EQ(op.spills(), spills);
+    std::size_t in_cycles = 0;
+    for (const CycleMetrics& c : op.cycles()) in_cycles += c.spills;
+    EXPECT_EQ(in_cycles, spills) << "session " << session;
+    per_session.push_back(spills);
+  }
+  EXPECT_NE(*std::min_element(per_session.begin(), per_session.end()),
+            *std::max_element(per_session.begin(), per_session.end()))
+      << "the same spill count in every session";
 }

@@ -270,7 +270,9 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   /// Sends res and closes, reading (and dropping) what the client still sends for up to 1 s, so
-  /// that its kernel does not reset the connection before it has read the answer.
+  /// that its kernel does not reset the connection before it has read the answer. No FIN is
+  /// sent meanwhile: a client that sees one while it still writes may report a broken pipe
+  /// instead of the answer (Node's does); it closes once it has read the answer.
   void refuse(Response res) {
     res.keep_alive(false);
     res.prepare_payload();
@@ -291,8 +293,6 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void linger() {
-    beast::error_code ec;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
     stream_.expires_after(std::chrono::seconds(1));
     drain();
   }

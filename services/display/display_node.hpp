@@ -5,9 +5,9 @@
 // record of every instruction. With accept_browser_joystick, joystick input posted by the page
 // (Gamepad API or keyboard) is published on rt/coteach/joystick.
 //
-// Threading: DDS listener threads only copy into the readers' queues; HTTP worker threads only
-// read the FrameHub and hand browser joystick samples over through a mutex-guarded slot; run()
-// does everything else (model, frames, snapshot, DDS writes).
+// Threading: DDS listener threads only copy into the readers' queues; the HTTP server's I/O and
+// fan-out threads only read the FrameHub and hand browser joystick samples over through a
+// mutex-guarded slot; run() does everything else (model, frames, snapshot, DDS writes).
 #include <filesystem>
 #include <fstream>
 #include <memory>

@@ -12,39 +12,14 @@
 // copied to --docs-images (docs/images/display-<mode>.png). Exit status 0 = pass.
 'use strict';
 const fs = require('fs');
-const os = require('os');
 const path = require('path');
 const http = require('http');
 const { spawn } = require('child_process');
 
 // ---- arguments and prerequisites (missing ones fail loudly, never skip) --------------------
-function parseArgs(argv) {
-  const a = {};
-  for (let i = 2; i < argv.length; i++) {
-    if (!argv[i].startsWith('--')) throw new Error('unexpected argument ' + argv[i]);
-    a[argv[i].slice(2)] = argv[i + 1];
-    i++;
-  }
-  for (const k of ['case', 'domain', 'display', 'feeder', 'robot', 'out']) {
-    if (!a[k]) throw new Error('missing --' + k);
-  }
-  return a;
-}
-const args = parseArgs(process.argv);
-const CHROMIUM = '/usr/bin/chromium';
-let chromium;
-try {
-  ({ chromium } = require(path.join(__dirname, 'node_modules', 'playwright-core')));
-} catch (e) {
-  console.error('FAIL: playwright-core is not installed in tests/browser: run ' +
-                '`npm ci` there (deploy/test.sh does it)');
-  process.exit(1);
-}
-if (!fs.existsSync(CHROMIUM)) {
-  console.error('FAIL: ' + CHROMIUM + ' is missing: apt-get install chromium ' +
-                '(deploy/debian-packages.txt; deploy/test.sh installs it)');
-  process.exit(1);
-}
+const { parseArgs, loadChromium, launch } = require('./browser_env');
+const args = parseArgs(process.argv, ['case', 'domain', 'display', 'feeder', 'robot', 'out']);
+const chromium = loadChromium();
 fs.rmSync(args.out, { recursive: true, force: true });
 fs.mkdirSync(args.out, { recursive: true });
 
@@ -169,18 +144,9 @@ function httpRequest(url, { method = 'GET', body = null, headers = {} } = {}) {
   });
 }
 
-async function launchBrowser() {
-  // The flags of /work/shared/notes/browser-tests.md: background networking, component update
-  // and sync off, or Chromium reaches for outside hosts at start.
-  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'coteach-ui-'));
-  const ctx = await chromium.launchPersistentContext(dir, {
-    executablePath: CHROMIUM, headless: true, viewport: { width: 1280, height: 800 },
-    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-           '--disable-background-networking', '--disable-component-update', '--disable-sync',
-           '--autoplay-policy=no-user-gesture-required'],  // the audio cue, without a gesture
-  });
-  ctx.tmpDir = dir;
-  return ctx;
+function launchBrowser() {
+  return launch(chromium, 'coteach-ui-', { width: 1280, height: 800 },
+                ['--autoplay-policy=no-user-gesture-required']);  // the audio cue, no gesture
 }
 
 // ---- what the page shows --------------------------------------------------------------------

@@ -8,34 +8,13 @@
 //   node report.test.js --coteach EXE --out DIR
 'use strict';
 const fs = require('fs');
-const os = require('os');
 const path = require('path');
 const http = require('http');
 const { execFileSync } = require('child_process');
 
-function parseArgs(argv) {
-  const a = {};
-  for (let i = 2; i < argv.length; i += 2) {
-    if (!argv[i].startsWith('--')) throw new Error('unexpected argument ' + argv[i]);
-    a[argv[i].slice(2)] = argv[i + 1];
-  }
-  for (const k of ['coteach', 'out']) if (!a[k]) throw new Error('missing --' + k);
-  return a;
-}
-const args = parseArgs(process.argv);
-const CHROMIUM = '/usr/bin/chromium';
-let chromium;
-try {
-  ({ chromium } = require(path.join(__dirname, 'node_modules', 'playwright-core')));
-} catch (e) {
-  console.error('FAIL: playwright-core is not installed in tests/browser: run ' +
-                '`npm ci` there (deploy/test.sh does it)');
-  process.exit(1);
-}
-if (!fs.existsSync(CHROMIUM)) {
-  console.error('FAIL: ' + CHROMIUM + ' is missing: apt-get install chromium');
-  process.exit(1);
-}
+const { parseArgs, loadChromium, launch: launchChromium } = require('./browser_env');
+const args = parseArgs(process.argv, ['coteach', 'out']);
+const chromium = loadChromium();
 fs.rmSync(args.out, { recursive: true, force: true });
 fs.mkdirSync(args.out, { recursive: true });
 const log = (...m) => console.log('[report]', ...m);
@@ -66,15 +45,8 @@ function serve(root) {
   return new Promise((resolve) => server.listen(0, '127.0.0.1', () => resolve(server)));
 }
 
-async function launch() {
-  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'report-'));
-  const ctx = await chromium.launchPersistentContext(dir, {
-    executablePath: CHROMIUM, headless: true, viewport: { width: 1280, height: 900 },
-    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-           '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-  });
-  ctx.tmpDir = dir;
-  return ctx;
+function launch() {
+  return launchChromium(chromium, 'report-', { width: 1280, height: 900 });
 }
 
 (async () => {

@@ -606,7 +606,7 @@ cases.layout = async ({ ctx, feeder }) => {
 
 // One connection state (docs/display.md, "Connection state"): header badge, banner and footer
 // agree; a killed policy server is shown gone within 2 s, a stopped one at once; the banner
-// says what to do, moves nothing and is announced once per change.
+// says what to do, moves nothing and is announced once per change that held for 0.5 s.
 cases.connection = async ({ ctx, feeder }) => {
   const display = await startDisplay('mode: bars\ntool_name: bucket\n');
   await feeder.send('wait-matched');
@@ -614,16 +614,29 @@ cases.connection = async ({ ctx, feeder }) => {
   await feeder.instruction(INSTRUCTION);
   await feeder.joystick(JOY_ALL_RIGHT);
   const page = await livePage(ctx, display);
-  await page.evaluate(() => {  // count what a screen reader would be told
+  await page.evaluate(() => {  // what a screen reader is told, and the badge's states, timed
     window.spoken = [];
-    new MutationObserver(() => window.spoken.push(document.getElementById('announce').textContent))
-        .observe(document.getElementById('announce'), { childList: true, characterData: true, subtree: true });
+    window.shown = [];
+    const watch = (id, log, opts) => new MutationObserver(() => log.push(
+        [performance.now(), document.getElementById(id).textContent])).observe(
+        document.getElementById(id), opts);
+    watch('announce', window.spoken, { childList: true, characterData: true, subtree: true });
+    watch('conn', window.shown, { childList: true, characterData: true, subtree: true });
+    window.shown.push([performance.now(), document.getElementById('conn').textContent]);
+    window.spoken0 = document.getElementById('announce').textContent.split('. ')[0];
   });
   const state = () => page.getAttribute('#conn', 'data-state');
   await until(async () => (await state()) === 'live', 3000, 'live');
   await until(async () => /policy_server running/.test(await page.textContent('#services')), 3000,
               'footer lists the policy server');
   const before = await geometry(page);
+  // A blip: instructions pause for 0.25 s. The badge shows it; it is not spoken.
+  await feeder.send('pause instruction');
+  await until(async () => (await state()) === 'stale', 2000, 'paused during the blip');
+  await sleep(100);
+  await feeder.send('resume instruction');
+  await until(async () => (await state()) === 'live', 3000, 'live after the blip');
+  await sleep(700);
   // kill -9: no more status, no more instructions.
   await feeder.send('service policy_server silent');
   await feeder.send('pause instruction');
@@ -653,6 +666,7 @@ cases.connection = async ({ ctx, feeder }) => {
   await until(async () => (await state()) === 'live', 3000, 'live again');
   log(`live again ${Date.now() - t1} ms after status and instructions resumed`);
   check(await staleShown(page) === false, 'banner gone');
+  await sleep(700);  // held long enough to be spoken
   // A clean stop (SIGTERM): "stopping" is gone at once.
   await feeder.send('service policy_server stopping');
   const t2 = Date.now();
@@ -660,25 +674,48 @@ cases.connection = async ({ ctx, feeder }) => {
   log(`stopped policy server: offline after ${Date.now() - t2} ms`);
   check(/policy server has stopped/.test(await page.textContent('#stale')), 'banner says why');
   check(/policy_server stopped/.test(await page.textContent('#services')), 'footer: stopped');
+  await sleep(700);
   // No policy: the server runs but has nothing to instruct with.
   await feeder.send('service policy_server running');
   await feeder.instruction({ ...INSTRUCTION, status: 'no-policy' });
   await until(async () => (await state()) === 'no_policy', 3000, 'no policy');
   check(/NO GUIDANCE LOADED/.test(await page.textContent('#conn')), 'badge: no guidance loaded');
   check(/operate as usual/.test(await page.textContent('#stale')), 'banner: operate as usual');
-  const spoken = await page.evaluate(() => window.spoken);
-  log('announced: ' + JSON.stringify(spoken));
-  const changes = spoken.filter((t, i) => i === 0 || t !== spoken[i - 1]);
-  check(spoken.length === changes.length, 'each announcement once: ' + JSON.stringify(spoken));
-  // In order (a pause may come first while the server's last status ages; live may show between
-  // the server's return and the no-policy instruction): offline, live, offline, no policy.
+  await sleep(700);
+  const { spoken, shown, label0 } = await page.evaluate(() => ({
+    spoken: window.spoken, shown: window.shown, label0: window.spoken0 }));
+  const said = spoken.map(([, t]) => t);
+  log('announced: ' + JSON.stringify(said));
+  // The badge's runs of one label, and how long each held.
+  const label = (t) => t.replace(/^[●⚠]\s*/, '').trim();
+  const runs = [];
+  for (const [t, text] of shown) {
+    if (runs.length && runs[runs.length - 1].label === label(text)) continue;
+    if (runs.length) runs[runs.length - 1].held = t - runs[runs.length - 1].t;
+    runs.push({ t, label: label(text), held: Infinity });
+  }
+  const heard = said.map((t) => t.split('. ')[0]);
+  log('shown: ' + runs.map((r) => `${r.label} ${Number.isFinite(r.held) ? Math.round(r.held) + ' ms' : ''}`).join(', '));
+  check(said.every((t, i) => i === 0 || t !== said[i - 1]), 'each announcement once: ' + JSON.stringify(said));
+  // Every run that held 0.65 s or more and differs from the last one spoken is spoken, in
+  // order; nothing that held under 0.45 s is (the hold is 0.5 s; between, either).
+  let last = label0;
+  let k = 0;
+  for (const r of runs) {
+    if (r.label === last) continue;
+    if (k < heard.length && heard[k] === r.label && r.held >= 450) { k++; last = r.label; continue; }
+    check(r.held < 650, `held ${Math.round(r.held)} ms, not spoken: ${r.label}; spoken ` +
+                        JSON.stringify(heard));
+  }
+  check(k === heard.length, 'nothing spoken that was not shown long enough: ' + JSON.stringify(heard));
+  check(runs.some((r) => /PAUSED/.test(r.label)), 'the blip was shown');
+  // In order: the blip is not spoken; offline, live, offline, no policy are.
   let at = 0;
-  for (const want of [/OFFLINE/, /LIVE/, /OFFLINE/, /NO GUIDANCE/]) {
-    while (at < spoken.length && !want.test(spoken[at])) at++;
-    check(at < spoken.length, `announced ${want} in order: ` + JSON.stringify(spoken));
+  for (const w of [/OFFLINE/, /LIVE/, /OFFLINE/, /NO GUIDANCE/]) {
+    while (at < heard.length && !w.test(heard[at])) at++;
+    check(at < heard.length, `announced ${w} in order: ` + JSON.stringify(heard));
     at++;
   }
-  check(spoken.length <= 6, 'no extra announcements: ' + JSON.stringify(spoken));
   return display;
 };
 

@@ -358,13 +358,24 @@
     return { state: 'offline', label: 'GUIDANCE OFFLINE', advice: layout.offline_advice || '',
              why: 'no updates from the display service (reconnecting…)' };
   }
+  // Screen readers are told a state once per change, and only once it has held for
+  // ANNOUNCE_HOLD_MS: the badge and banner show a blip (a 0.2 s pause on a loaded machine) at
+  // once, but a blip and its end are not spoken.
+  const ANNOUNCE_HOLD_MS = 500;
   let announced = '';
-  function announce(c) {  // once per change of state, for screen readers
+  let pending = { key: '', timer: 0 };
+  function announce(c) {
     const key = c.state + '|' + c.label;
+    if (key === pending.key) return;
+    clearTimeout(pending.timer);
+    pending = { key, timer: 0 };
     if (key === announced) return;
-    announced = key;
-    stats.announcements++;
-    text($('announce'), c.label + (c.advice ? '. ' + c.advice : ''));
+    pending.timer = setTimeout(() => {
+      announced = key;
+      pending = { key: '', timer: 0 };
+      stats.announcements++;
+      text($('announce'), c.label + (c.advice ? '. ' + c.advice : ''));
+    }, ANNOUNCE_HOLD_MS);
   }
 
   function render() {

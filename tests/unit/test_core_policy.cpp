@@ -150,5 +150,67 @@ TEST(Policy, TrainsFromSegmentsAsFromSamples) {
   EXPECT_THROW(train_policy_from_segments(robot, model, segmented, params), std::invalid_argument);
 }
 
+// The edges' joint arrivals (docs/algorithms.md section 4) are the mean and sample standard
+// deviation of the joint positions where each edge's segments were followed: over all edges,
+// count x mean sums every arrival, and (count - 1) x sd^2 + count x mean^2 every squared one.
+// An edge with a successor that carries no joint positions has none.
+TEST(Policy, EdgesKeepTheExpertsJointArrivals) {
+  const RobotModel robot = test::planar_robot(2);
+  std::vector<Demonstration> demos{test::sweep_demo(robot, 4), test::sweep_demo(robot, 3)};
+  PolicyParams params;
+  params.dpmirl.lambda = 0.002;
+  const SegmentationModel model = fit_segmentation(robot, demos, params.segmentation);
+  std::vector<SegmentedDemo> segmented;
+  for (std::size_t d = 0; d < demos.size(); ++d) {
+    segmented.push_back(segment_for_training(model, demos[d], d));
+    for (const Segment& s : segmented.back().segments) {
+      const Eigen::VectorXd q = demos[d].position.row(static_cast<Eigen::Index>(s.begin));
+      EXPECT_EQ(s.start_position, q);
+    }
+  }
+  // Arrivals that differ from segment to segment, so that every spread is not zero.
+  int n = 0;
+  for (SegmentedDemo& d : segmented) {
+    for (Segment& s : d.segments) {
+      s.start_position = Eigen::Vector2d(std::sin(n), 0.5 * std::cos(3 * n));
+      ++n;
+    }
+  }
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero(), squares = Eigen::Vector2d::Zero();
+  std::size_t arrivals = 0;
+  for (const SegmentedDemo& d : segmented) {
+    for (std::size_t i = 1; i < d.segments.size(); ++i) {
+      sum += d.segments[i].start_position;
+      squares += d.segments[i].start_position.cwiseAbs2();
+      ++arrivals;
+    }
+  }
+  const InstructionPolicy p = train_policy_from_segments(robot, model, segmented, params);
+  Eigen::Vector2d got_sum = Eigen::Vector2d::Zero(), got_squares = Eigen::Vector2d::Zero();
+  std::size_t got = 0;
+  for (const SubgoalEdge& e : p.edges) {
+    ASSERT_EQ(e.arrival_joints.size(), 2);
+    ASSERT_EQ(e.arrival_joints_sd.size(), 2);
+    const auto c = static_cast<double>(e.count);
+    got_sum += c * e.arrival_joints;
+    got_squares += (c - 1.0) * e.arrival_joints_sd.cwiseAbs2() + c * e.arrival_joints.cwiseAbs2();
+    if (e.count == 1) {
+      EXPECT_TRUE(e.arrival_joints_sd.isZero());
+    }
+    got += e.count;
+  }
+  EXPECT_EQ(got, arrivals);
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_NEAR(got_sum[j], sum[j], 1e-9);
+    EXPECT_NEAR(got_squares[j], squares[j], 1e-9);
+  }
+  // One successor without joint positions: its edge has none, the others keep theirs.
+  segmented[0].segments[1].start_position.resize(0);
+  const InstructionPolicy q = train_policy_from_segments(robot, model, segmented, params);
+  std::size_t without = 0;
+  for (const SubgoalEdge& e : q.edges) without += e.arrival_joints.size() == 0 ? 1 : 0;
+  EXPECT_EQ(without, 1u);
+}
+
 }  // namespace
 }  // namespace coteach

@@ -59,7 +59,14 @@ PrimitiveInfo primitive(const char* text, double v0, double v1) {
 }
 
 SubgoalEdge edge(std::size_t from, const char* text, std::size_t to) {
-  return SubgoalEdge{from, code(text), to, 1, 1.0, 1.0};
+  SubgoalEdge e;
+  e.from = from;
+  e.primitive = code(text);
+  e.to = to;
+  e.count = 1;
+  e.duration_mean = 1.0;
+  e.duration_max = 1.0;
+  return e;
 }
 
 // Primitive indices (sorted by digit string) and subgoals of the hand policy.

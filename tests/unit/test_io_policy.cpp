@@ -80,9 +80,21 @@ InstructionPolicy make_policy() {
   p.transition_counts = {t0, t1};
   p.global_counts = t0 + t1;
   p.summary = {5, 1234, 40, 49.36};
-  p.edges = {{0, coteach::primitive_from_string("12", 2), 1, 3, 1.25, 2.0},
-             {1, coteach::primitive_from_string("21", 2), 0, 2, 0.5, 0.75}};
+  const auto edge = [](std::size_t from, const char* code, std::size_t to, std::size_t count,
+                       double mean, double longest) {
+    coteach::SubgoalEdge e;
+    e.from = from;
+    e.primitive = coteach::primitive_from_string(code, 2);
+    e.to = to;
+    e.count = count;
+    e.duration_mean = mean;
+    e.duration_max = longest;
+    return e;
+  };
+  p.edges = {edge(0, "12", 1, 3, 1.25, 2.0), edge(1, "21", 0, 2, 0.5, 0.75)};
   p.edges[0].arrival_offset << 0.01, -0.02, 0.005, 0.125;
+  p.edges[0].arrival_joints = Eigen::Vector2d(0.75, -0.5);
+  p.edges[0].arrival_joints_sd = Eigen::Vector2d(0.0625, 0.125);
   p.params.guidance.approach_time = 0.25;
   p.params.guidance.stay_mahalanobis2 = 20.0;
   return p;
@@ -122,7 +134,11 @@ void expect_same(const InstructionPolicy& a, const InstructionPolicy& b) {
     EXPECT_EQ(a.edges[e].duration_mean, b.edges[e].duration_mean);
     EXPECT_EQ(a.edges[e].duration_max, b.edges[e].duration_max);
     EXPECT_EQ(a.edges[e].arrival_offset, b.edges[e].arrival_offset);
+    EXPECT_EQ(a.edges[e].arrival_joints, b.edges[e].arrival_joints);
+    EXPECT_EQ(a.edges[e].arrival_joints_sd, b.edges[e].arrival_joints_sd);
   }
+  EXPECT_EQ(b.edges[0].arrival_joints.size(), 2);
+  EXPECT_EQ(b.edges[1].arrival_joints.size(), 0) << "none stays none";
   EXPECT_EQ(a.segmentation.params.eta, b.segmentation.params.eta);
   ASSERT_EQ(a.segmentation.joints.size(), b.segmentation.joints.size());
   for (std::size_t j = 0; j < a.segmentation.joints.size(); ++j) {
@@ -346,20 +362,24 @@ TEST(PolicyYaml, ProbabilitiesMustSumToOneAndMatchTheCounts) {
 }
 
 // A coteach-policy/2 file written before `guidance.stay_mahalanobis2` and the edges'
-// `arrival_offset` existed still loads: the stay radius takes its default (13.28) and every
-// arrival offset is zero (the subgoal's mean).
+// `arrival_offset` and `arrival_joints` existed still loads: the stay radius takes its default
+// (13.28), every arrival offset is zero (the subgoal's mean) and no edge has joint arrivals.
 TEST(PolicyYaml, FilesWithoutTheLaterOptionalKeysStillLoad) {
   std::string text = coteach::io::policy_to_yaml(make_policy());
-  text = replace_once(text, ", arrival_offset: [0.01, -0.02, 0.005, 0.125]}", "}");
   const std::size_t stay = text.find("    stay_mahalanobis2: ");
   ASSERT_NE(stay, std::string::npos);
   text.erase(stay, text.find('\n', stay) + 1 - stay);
-  const std::size_t at = text.find(", arrival_offset: [");
-  ASSERT_NE(at, std::string::npos);
-  text.erase(at, text.find('}', at) - at);
+  int erased = 0;
+  for (std::size_t at; (at = text.find(", arrival_offset: [")) != std::string::npos; ++erased) {
+    text.erase(at, text.find('}', at) - at);
+  }
+  EXPECT_EQ(erased, 2);
   const InstructionPolicy p = coteach::io::parse_policy(rehash(text), "old.yaml", nullptr);
   EXPECT_EQ(p.params.guidance.stay_mahalanobis2, 13.28);
-  for (const coteach::SubgoalEdge& e : p.edges) EXPECT_TRUE(e.arrival_offset.isZero()) << e.from;
+  for (const coteach::SubgoalEdge& e : p.edges) {
+    EXPECT_TRUE(e.arrival_offset.isZero()) << e.from;
+    EXPECT_EQ(e.arrival_joints.size(), 0) << e.from;
+  }
 }
 
 // `class_fit` was added within coteach-policy/2: a file without it was fitted by k-means and
@@ -423,7 +443,10 @@ TEST(PolicyYaml, ValidationNamesLineAndField) {
       {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 0.5,", "edges[0].duration_max",
        "at least duration_mean"},
       {"  - {from: 0, primitive: \"12\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "  - {from: 1, primitive: \"21\", to: 1, count: 3, duration_mean: 1.25, duration_max: 2.0,", "edges[1]", "sorted"},
-      {"arrival_offset: [0.01, -0.02, 0.005, 0.125]}", "arrival_offset: [0.01, -0.02, 1.0e9, 0.125]}", "edges[0].arrival_offset", "within 100"},
+      {"arrival_offset: [0.01, -0.02, 0.005, 0.125]", "arrival_offset: [0.01, -0.02, 1.0e9, 0.125]", "edges[0].arrival_offset", "within 100"},
+      {", arrival_joints_sd: [0.0625, 0.125]", "", "edges[0].arrival_joints", "come together"},
+      {"arrival_joints_sd: [0.0625, 0.125]", "arrival_joints_sd: [0.0625, -0.125]", "edges[0].arrival_joints_sd", "from 0 to 100"},
+      {"arrival_joints: [0.75, -0.5]", "arrival_joints: [0.75]", "edges[0].arrival_joints", "expected 2 numbers"},
       {"training:\n", "extra: 1\ntraining:\n", "extra", "unknown key"},
       {"  smoothing: 0.1", "  smoothing: .nan", "params.smoothing", "finite"},
       {"  smoothing: 0.1", "  smoothing: -0.1", "params.smoothing", "must be in"},

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <set>
 #include <stdexcept>
 #include <tuple>
 
@@ -185,6 +186,10 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
   p.global_counts = Eigen::MatrixXd::Zero(np, np);
   // Edges keyed by (from, primitive string, to) so that their order is the file's order.
   std::map<std::tuple<std::size_t, std::string, std::size_t>, SubgoalEdge> edges;
+  // Per edge, the sum of squared joint arrivals (the variance below); an edge with a segment
+  // whose successor carries no joint positions has none.
+  std::map<std::tuple<std::size_t, std::string, std::size_t>, Eigen::VectorXd> squares;
+  std::set<std::tuple<std::size_t, std::string, std::size_t>> no_joints;
   std::size_t at = 0;
   for (const auto& d : demos) {
     const auto& segs = d.segments;
@@ -197,8 +202,8 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
       const int z1 = assignment[base + i + 1];
       if (z0 != z1) p.subgoal_counts(z0, z1) += 1.0;
       const auto from = static_cast<std::size_t>(z0), to = static_cast<std::size_t>(z1);
-      SubgoalEdge& e =
-          edges[{from, primitive_to_string(segs[i].primitive, dof), to}];
+      const std::tuple key{from, primitive_to_string(segs[i].primitive, dof), to};
+      SubgoalEdge& e = edges[key];
       const double duration = segs[i].end_time - segs[i].start_time;
       e.from = from;
       e.to = to;
@@ -210,6 +215,16 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
           to_object_frame(segs[i + 1].start_pose, d.objects[goal.object].position) - goal.mean;
       arrived[3] = std::remainder(arrived[3], 2.0 * std::numbers::pi);
       e.arrival_offset += arrived;  // a sum until divided below
+      const Eigen::VectorXd& q = segs[i + 1].start_position;
+      if (q.size() != static_cast<Eigen::Index>(dof) || no_joints.contains(key)) {
+        no_joints.insert(key);
+      } else if (e.count == 0) {
+        e.arrival_joints = q;
+        squares[key] = q.cwiseAbs2();
+      } else {
+        e.arrival_joints += q;  // a sum until divided below
+        squares[key] += q.cwiseAbs2();
+      }
       ++e.count;
       const auto a = static_cast<Eigen::Index>(index[segs[i].primitive]);
       const auto b = static_cast<Eigen::Index>(index[segs[i + 1].primitive]);
@@ -218,8 +233,22 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
     }
   }
   for (auto& [key, e] : edges) {
-    e.duration_mean /= static_cast<double>(e.count);
-    e.arrival_offset /= static_cast<double>(e.count);
+    const auto n = static_cast<double>(e.count);
+    e.duration_mean /= n;
+    e.arrival_offset /= n;
+    if (no_joints.contains(key)) {
+      e.arrival_joints.resize(0);
+    } else {
+      // The sample standard deviation (n - 1); 0 for a single segment.
+      const Eigen::VectorXd sum = e.arrival_joints;
+      e.arrival_joints /= n;
+      e.arrival_joints_sd = Eigen::VectorXd::Zero(sum.size());
+      if (e.count >= 2) {
+        e.arrival_joints_sd = ((squares[key] - sum.cwiseProduct(e.arrival_joints)) / (n - 1.0))
+                                  .cwiseMax(0.0)
+                                  .cwiseSqrt();
+      }
+    }
     p.edges.push_back(e);
   }
 }

@@ -793,8 +793,14 @@ std::vector<PrimitiveCode> labels_from_segments(const std::vector<Segment>& segm
 
 std::vector<Segment> segment_demo(const SegmentationModel& model, const Demonstration& demo,
                                   std::size_t demo_index) {
-  return segment_labels(classify_samples(model, demo.velocity), demo.time,
-                        model.params.min_duration, demo_index, demo.pose);
+  std::vector<Segment> out = segment_labels(classify_samples(model, demo.velocity), demo.time,
+                                            model.params.min_duration, demo_index, demo.pose);
+  if (demo.position.rows() == static_cast<Eigen::Index>(demo.size())) {
+    for (Segment& s : out) {
+      s.start_position = demo.position.row(static_cast<Eigen::Index>(s.begin)).transpose();
+    }
+  }
+  return out;
 }
 
 }  // namespace coteach

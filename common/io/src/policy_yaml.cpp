@@ -117,7 +117,12 @@ std::string body_to_yaml(const InstructionPolicy& p) {
            ", count: " + std::to_string(e.count) +
            ", duration_mean: " + format_double(e.duration_mean) +
            ", duration_max: " + format_double(e.duration_max) +
-           ", arrival_offset: " + flow_vector(e.arrival_offset) + "}\n";
+           ", arrival_offset: " + flow_vector(e.arrival_offset) +
+           (e.arrival_joints.size() == 0
+                ? std::string()
+                : ", arrival_joints: " + flow_vector(e.arrival_joints) +
+                      ", arrival_joints_sd: " + flow_vector(e.arrival_joints_sd)) +
+           "}\n";
   }
   return out;
 }
@@ -279,6 +284,22 @@ std::string check_content_hash(const Reader& r, const std::string& text) {
   return expected;
 }
 
+// An edge's `arrival_joints` and `arrival_joints_sd`: both or neither, one finite number per
+// joint, within 100 rad, deviations not negative.
+void read_arrival_joints(const Reader& r, const Node& item, std::size_t dof, SubgoalEdge& e) {
+  const auto mean = r.find(item, "arrival_joints");
+  const auto sd = r.find(item, "arrival_joints_sd");
+  if (!mean && !sd) return;
+  if (!mean || !sd) {
+    r.fail(mean ? *mean : *sd, "arrival_joints and arrival_joints_sd come together");
+  }
+  e.arrival_joints = r.vector(*mean, dof);
+  if (!(e.arrival_joints.cwiseAbs().maxCoeff() <= 100.0)) r.fail(*mean, "must be within 100 rad");
+  e.arrival_joints_sd = r.vector(*sd, dof);
+  if (!(e.arrival_joints_sd.minCoeff() >= 0.0 && e.arrival_joints_sd.maxCoeff() <= 100.0)) {
+    r.fail(*sd, "must be from 0 to 100 rad");
+  }
+}
 
 }  // namespace
 
@@ -512,10 +533,10 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
   std::tuple<std::size_t, std::string, std::size_t> previous_key;
   for (std::size_t i = 0; i < e_count; ++i) {
     const Node item = r.at(edges, i);
-    // `arrival_offset` was added within schema coteach-policy/2: without it, zero (the
-    // subgoal's mean).
+    // `arrival_offset` and `arrival_joints` (with `arrival_joints_sd`) were added within schema
+    // coteach-policy/2: without them, zero (the subgoal's mean) and none.
     r.check_keys(item, {"from", "primitive", "to", "count", "duration_mean", "duration_max"},
-                 {"arrival_offset"});
+                 {"arrival_offset", "arrival_joints", "arrival_joints_sd"});
     SubgoalEdge e;
     for (auto [key, field] : {std::pair{"from", &e.from}, std::pair{"to", &e.to}}) {
       const Node n = r.get(item, key);
@@ -545,6 +566,7 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
         r.fail(*offset, "must be within 100 (m, rad) of the subgoal's mean");
       }
     }
+    read_arrival_joints(r, item, dof, e);
     std::tuple<std::size_t, std::string, std::size_t> key{e.from, text_code, e.to};
     if (i > 0 && !(previous_key < key)) {
       r.fail(item, "edges must be sorted by (from, primitive, to) without duplicates");

@@ -170,6 +170,8 @@ msg::DemoSegments segments_message(const SegmentedDemo& demo, std::size_t dof,
       w.velocity_mean(std::vector<double>(v.mean.data(), v.mean.data() + v.mean.size()));
       w.velocity_m2(std::vector<double>(v.m2.data(), v.m2.data() + v.m2.size()));
     }
+    w.start_position(std::vector<double>(s.start_position.data(),
+                                         s.start_position.data() + s.start_position.size()));
     out.push_back(std::move(w));
   }
   m.segments(std::move(out));
@@ -211,6 +213,14 @@ SegmentedDemo segmented_from_message(const msg::DemoSegments& m, std::size_t dof
     s.start_pose << w.start_pose().x(), w.start_pose().y(), w.start_pose().z(),
         w.start_pose().pitch();
     if (!s.start_pose.allFinite()) throw std::invalid_argument(at + "non-finite start pose");
+    if (!w.start_position().empty()) {
+      if (w.start_position().size() != dof || !all_finite(w.start_position())) {
+        throw std::invalid_argument(at + "start position needs " + std::to_string(dof) +
+                                    " finite numbers, or none");
+      }
+      s.start_position = Eigen::Map<const Eigen::VectorXd>(w.start_position().data(),
+                                                           static_cast<Eigen::Index>(dof));
+    }
     VelocityStats v;
     v.count = s.end - s.begin;
     v.mean = Eigen::Map<const Eigen::VectorXd>(w.velocity_mean().data(),

@@ -88,6 +88,11 @@ struct SubgoalEdge {
   /// (wrapped). A subgoal pools the arrivals of every move that reaches it; this is the part of
   /// it that this move reached, the "until" of the instruction. Zero: the subgoal's mean.
   ObjectState arrival_offset = ObjectState::Zero();
+  /// The experts' joint positions where those segments ended (the next segment's first sample),
+  /// per joint: mean and standard deviation [rad]. Empty when unknown (a policy file without
+  /// them, or segments that carry no joint positions).
+  Eigen::VectorXd arrival_joints;
+  Eigen::VectorXd arrival_joints_sd;
 };
 
 struct TrainingSummary {

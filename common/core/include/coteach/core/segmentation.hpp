@@ -161,6 +161,8 @@ struct Segment {
   double end_time = 0.0;     ///< [s] time of sample `end` (next segment's start), or last sample
   PrimitiveCode primitive = 0;
   Pose start_pose = Pose::Zero();  ///< end-effector pose at `begin`
+  /// Joint positions at `begin` [rad], one per joint; empty when not known.
+  Eigen::VectorXd start_position;
 };
 
 /// Maximal runs of equal labels, then runs shorter than min_duration [s] merged away: the

@@ -51,7 +51,7 @@ nlohmann::ordered_json instruction_json(const msg::Instruction& m) {
   nlohmann::ordered_json joints = nlohmann::ordered_json::array();
   for (const auto& c : m.joints()) {
     joints.push_back({{"joint", c.joint()}, {"direction", c.direction()},
-                      {"magnitude", c.magnitude()}});
+                      {"magnitude", c.magnitude()}, {"goal_to_go", c.goal_to_go()}});
   }
   j["joints"] = joints;
   nlohmann::ordered_json sticks = nlohmann::ordered_json::array();

@@ -319,6 +319,21 @@ void fill_sticks(Frame& f, const Layout& layout) {
   }
 }
 
+// The joints a joint goal still holds (docs/algorithms.md section 4), in the robot
+// description's words: ", bucket curl 0.12 rad more". Empty when none.
+std::string joint_goal_text(const Layout& layout, const msg::Instruction& instruction) {
+  std::string out;
+  for (const msg::JointCommand& c : instruction.joints()) {
+    if (!(c.goal_to_go() > 0.0) || !std::isfinite(c.goal_to_go()) || c.direction() == 0) continue;
+    for (const JointLayout& j : layout.joints) {
+      if (j.name != c.joint()) continue;
+      out += ", " + (c.direction() > 0 ? j.positive_action : j.negative_action) + " " +
+             fixed(c.goal_to_go(), 2) + " rad more";
+    }
+  }
+  return out;
+}
+
 // Where the instructed move ends ("until ..."), and what comes next.
 void fill_target(Frame& f, const Layout& layout, const msg::Instruction& instruction,
                  const ViewOptions& o) {
@@ -329,6 +344,7 @@ void fill_target(Frame& f, const Layout& layout, const msg::Instruction& instruc
     t.phase = (instruction.from_object() == t.object ? "at " : "to ") + t.object;
   }
   f.until_text = until_text(t, o.tool_name);
+  if (!t.timed) f.until_text += joint_goal_text(layout, instruction);
   f.target = t;
   f.next_primitive = instruction.next_primitive();
   const std::string next = primitive_words(layout, f.next_primitive);

@@ -54,6 +54,10 @@ void fill_instruction(const Instruction& in, const RobotModel& robot, const Cont
                          ? in.desired_velocity[static_cast<Eigen::Index>(j)]
                          : 0.0;
     joints[j].magnitude(std::abs(v));
+    const Eigen::VectorXd& to_go = in.target.joint_to_go;
+    joints[j].goal_to_go(j < static_cast<std::size_t>(to_go.size())
+                             ? to_go[static_cast<Eigen::Index>(j)]
+                             : 0.0);
   }
   out.joints(std::move(joints));
   std::vector<msg::StickCommand> sticks(pattern.axes.size());

@@ -426,6 +426,16 @@ TEST_F(DisplayView, UntilLineProgressAndWhatFollows) {
   EXPECT_EQ(j["next_text"], "then: arm in");
   EXPECT_EQ(j["plan_event"], "arrived");
 
+  // A joint goal holding the move (the experts carry the arm to one angle on it): the line
+  // says how much more of that joint, in the robot description's words.
+  msg::Instruction held = ins;
+  held.joints()[2].goal_to_go(0.1234);
+  f = frame(&held, nullptr);
+  EXPECT_EQ(f.until_text,
+            "until the bucket is at the truck target — 0.12 m to go, arm in 0.12 rad more");
+  held.joints()[2].goal_to_go(std::nan(""));
+  EXPECT_EQ(frame(&held, nullptr).until_text, f.until_text.substr(0, f.until_text.find(',')));
+
   // A timed instruction lasts a time; progress is clamped to [0, 1].
   msg::Instruction timed = ins;
   timed.target().timed(true);

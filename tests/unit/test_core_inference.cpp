@@ -486,9 +486,19 @@ TEST(Instructor, ATimedMoveThatLeavesItsSubgoalIsReplanned) {
 // swing angle of 0.6 rad is, in b's radial frame (x from the base towards b, y = z cross x),
 // x = 0.3 cos(0.2) - 0.3 = -0.00599 m and y = -0.3 sin(0.2) = -0.05960 m, same height and pitch.
 // With that offset on the edge, the swing towards b ends near 0.6 rad instead of 0.8 rad.
+// Without the experts' joint arrivals (a policy trained on segments that carry no joint
+// positions): the pose rules alone.
+InstructionPolicy without_joint_arrivals(InstructionPolicy p) {
+  for (SubgoalEdge& e : p.edges) {
+    e.arrival_joints.resize(0);
+    e.arrival_joints_sd.resize(0);
+  }
+  return p;
+}
+
 TEST(Instructor, TheInstructionLeadsToWhereTheExpertsArrived) {
   const RobotModel robot = test::planar_robot(2);
-  InstructionPolicy p = sweep_policy(robot);
+  InstructionPolicy p = without_joint_arrivals(sweep_policy(robot));
   const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
   // The first swing only (60 samples = 2.4 s at 0.5 rad/s). It ends about 0.1 rad before its
   // point: the arrival is announced one reaction time early (prior 0.2 s) so that the
@@ -509,6 +519,61 @@ TEST(Instructor, TheInstructionLeadsToWhereTheExpertsArrived) {
   const Instruction& first = shifted.log.front();
   ASSERT_EQ(first.instructed, code("12"));
   EXPECT_NEAR(first.target.pose[1], mean_y - 0.05960, 1e-9) << "target pose = mean + offset";
+}
+
+// Where the experts stop a joint at one angle whatever the placement, and the subgoal's pose is
+// the looser description (its spread, seen along that joint, is wider), the move goes on to that
+// angle: the pose alone would end it early. Where the pose is the tighter one, the angle is
+// not a goal.
+TEST(Instructor, AJointTheExpertsStopAtOneAngleCarriesTheMoveThere) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const SubgoalEdge e = swing_to_b(p);
+  ASSERT_EQ(e.arrival_joints.size(), 2) << "training stores the experts' joint arrivals";
+  EXPECT_NEAR(e.arrival_joints[0], 0.8, 0.02) << "the sweep's experts stop the swing at b";
+  EXPECT_LT(e.arrival_joints_sd[0], 0.02);
+  // Say the experts stopped this swing at 1.0 rad (±0.01), past b, and b's subgoal is loose
+  // (0.1 m, 0.1 rad): the swing goes on to 1.0 rad, where the pose alone ends it near b.
+  InstructionPolicy wide = p;
+  wide.subgoals[e.to].covariance = Eigen::Matrix4d::Identity() * 0.01;
+  for (SubgoalEdge& x : wide.edges) {
+    if (x.from == e.from && x.primitive == e.primitive && x.to == e.to) {
+      x.arrival_joints[0] = 1.0;
+      x.arrival_joints_sd[0] = 0.01;
+      x.duration_max = 3.0;  // as long as such a swing takes
+    }
+  }
+  const FollowerRun pose_only = follow(without_joint_arrivals(wide), robot, objects,
+                                       Eigen::Vector2d(0.0, 0.0), 100, 1);
+  const FollowerRun with_joints = follow(wide, robot, objects, Eigen::Vector2d(0.0, 0.0), 100, 1);
+  EXPECT_NEAR(furthest_swing(pose_only), 0.75, 0.06) << "the pose ends the swing near b";
+  // On to 0.99 rad (1.0 less one sd), the end announced a reaction time early (the measured
+  // one, about 0.13 s here, at 0.5 rad/s).
+  EXPECT_GT(furthest_swing(with_joints), 0.9) << "the swing goes on to where the experts stopped it";
+  EXPECT_LE(furthest_swing(with_joints), 1.0);
+  // Past b, still swinging: the progress shown is the joint's way to its goal, not the pose's
+  // (which would fall as the pose leaves b behind).
+  for (std::size_t i = 1; i < with_joints.q.size(); ++i) {
+    if (with_joints.q[i][0] < 0.9 || with_joints.log[i].instructed != code("12")) continue;
+    EXPECT_GT(with_joints.log[i].target.progress, 0.85);
+    EXPECT_LT(with_joints.log[i].target.progress, 1.0);
+    EXPECT_GE(with_joints.log[i].target.progress, with_joints.log[i - 1].target.progress);
+    break;
+  }
+  // The experts' angles spread wider than the subgoal's pose does along the swing: no goal.
+  InstructionPolicy loose = p;
+  loose.subgoals[e.to].covariance = sweep_policy(robot).subgoals[e.to].covariance;
+  for (SubgoalEdge& x : loose.edges) {
+    if (x.from == e.from && x.primitive == e.primitive && x.to == e.to) {
+      x.arrival_joints[0] = 1.2;
+      x.arrival_joints_sd[0] = 0.14;
+    }
+  }
+  const FollowerRun tight_pose = follow(loose, robot, objects, Eigen::Vector2d(0.0, 0.0), 60, 1);
+  const FollowerRun plain = follow(without_joint_arrivals(loose), robot, objects,
+                                   Eigen::Vector2d(0.0, 0.0), 60, 1);
+  EXPECT_NEAR(furthest_swing(tight_pose), furthest_swing(plain), 1e-9);
 }
 
 TEST(ObjectsInPolicyOrder, MatchesByNameInThePolicysOrder) {

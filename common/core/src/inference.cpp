@@ -24,6 +24,16 @@ constexpr double kMaxReaction = 1.0;
 // A subgoal reached this many times in one visit to its object is not led to again in that
 // visit: the plan is going round a loop the experts leave (they go on to the next object).
 constexpr int kMaxVisits = 2;
+// [rad] A joint whose arrival the experts' segments of an edge agree on within this standard
+// deviation, whatever the placement, is a goal of that move in joint space.
+constexpr double kJointGoalSd = 0.15;
+// [rad] Step of the numerical Jacobian of the pose.
+constexpr double kJacobianStep = 1e-4;
+// Fewest segments of an edge whose agreement makes a joint goal: the spread of fewer is no
+// evidence (trained on 3 demos of 2 cycles, edges of 3 segments made goals that left the bucket
+// curled past the experts' pitch, and the re-plans that followed opened it: 31 % spills
+// against 1.6 % without; from 5 on, 1.6 %).
+constexpr std::size_t kJointGoalCount = 5;
 
 double wrap_angle(double a) {
   a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
@@ -310,6 +320,8 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
       if (!(r.best_m2 <= (1.0 - kMinGain) * m2) || (!under_way && r.best_time < lead())) continue;
       c.target = static_cast<int>(edge.to);
       c.point = point;
+      c.joint_goal = joint_goals(edge, i, q);
+      c.joint_deadline = edge.duration_max;
     }
     // One candidate per primitive: its most likely destination.
     auto same = std::find_if(out.begin(), out.end(),
@@ -323,6 +335,46 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
   // Best first; ties keep edge order (primitive string, then destination), so it is deterministic.
   std::stable_sort(out.begin(), out.end(),
                    [](const Candidate& a, const Candidate& b) { return a.weight > b.weight; });
+}
+
+Eigen::VectorXd Instructor::joint_goals(const SubgoalEdge& e, std::size_t i,
+                                        const Eigen::VectorXd& q) const {
+  if (e.arrival_joints.size() != q.size() || e.count < kJointGoalCount) return {};
+  Eigen::VectorXd goal = Eigen::VectorXd::Constant(q.size(), std::nan(""));
+  bool any = false;
+  const ObjectState point = policy_.subgoals[e.to].mean + e.arrival_offset;
+  const ObjectState here = state_in(e.to, point, robot_.forward_kinematics(q));
+  for (Eigen::Index j = 0; j < q.size(); ++j) {
+    const double v = velocity_[i][j];
+    const double sd = e.arrival_joints_sd[j];
+    if (v == 0.0 || !(sd <= kJointGoalSd)) continue;
+    // The joint's angle is the goal only where it is the tighter description of where the
+    // experts stopped: the subgoal's spread, seen along this joint's motion (1 / |J_j| in
+    // Mahalanobis units), is wider than the experts' spread of the angle itself.
+    Eigen::VectorXd moved = q;
+    moved[j] += kJacobianStep;
+    const ObjectState d =
+        (state_in(e.to, point, robot_.forward_kinematics(moved)) - here) / kJacobianStep;
+    const double along = std::sqrt(d.dot(inverse_cov_[e.to] * d));
+    if (!(sd * along < 1.0)) continue;
+    const double s = v > 0.0 ? 1.0 : -1.0;
+    const double near = e.arrival_joints[j] - s * sd;
+    if (s * (near - q[j]) <= 0.0) continue;  // already there or past: no goal
+    goal[j] = near;
+    any = true;
+  }
+  return any ? goal : Eigen::VectorXd();
+}
+
+bool Instructor::joint_goal_pending(const Eigen::VectorXd& q, const Eigen::VectorXd& v) const {
+  if (joint_goal_.size() != q.size() || now_ >= joint_until_) return false;
+  const auto i = *policy_.primitive_index(out_.instructed);
+  for (Eigen::Index j = 0; j < q.size(); ++j) {
+    if (std::isnan(joint_goal_[j])) continue;
+    const double s = velocity_[i][j] > 0.0 ? 1.0 : -1.0;
+    if (s * (joint_goal_[j] - (q[j] + v[j] * lead())) > 0.0) return true;
+  }
+  return false;
 }
 
 bool Instructor::closed_loop(int target, const ObjectState& point, const Eigen::VectorXd& q,
@@ -375,6 +427,9 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
   t.timed = c.timed;
   until_ = now_ + c.duration;
   since_ = now_;
+  joint_goal_ = c.joint_goal;
+  joint_start_ = q;
+  joint_until_ = now_ + c.joint_deadline + lead();
   start_distance_ = std::sqrt(
       mahalanobis2(static_cast<std::size_t>(c.target), point_, robot_.forward_kinematics(q)));
   adopted_checked_ = false;
@@ -504,6 +559,26 @@ void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
   t.progress = start_distance_ > arrive
                    ? std::clamp((start_distance_ - distance) / (start_distance_ - arrive), 0.0, 1.0)
                    : 1.0;
+  // While a joint goal holds the move, the move ends there: progress is the share of the way
+  // the furthest-behind goal joint has come (the pose may already be at, or past, its target).
+  t.joint_to_go.resize(0);
+  if (joint_goal_.size() == q.size() && now_ < joint_until_) {
+    const auto i = *policy_.primitive_index(out_.instructed);
+    t.joint_to_go = Eigen::VectorXd::Zero(q.size());
+    for (Eigen::Index j = 0; j < q.size(); ++j) {
+      if (std::isnan(joint_goal_[j])) continue;
+      const double s = velocity_[i][j] > 0.0 ? 1.0 : -1.0;
+      t.joint_to_go[j] = std::max(0.0, s * (joint_goal_[j] - q[j]));
+    }
+    if (t.joint_to_go.isZero()) t.joint_to_go.resize(0);
+    double least = 1.0;
+    for (Eigen::Index j = 0; j < q.size(); ++j) {
+      const double span = joint_goal_[j] - joint_start_[j];
+      if (std::isnan(joint_goal_[j]) || span == 0.0) continue;
+      least = std::min(least, std::clamp((q[j] - joint_start_[j]) / span, 0.0, 1.0));
+    }
+    if (least < 1.0) t.progress = least;
+  }
   t.time_remaining = t.timed ? std::max(0.0, until_ - now_) : 0.0;
 
   const auto idx = policy_.primitive_index(out_.instructed);
@@ -729,17 +804,32 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
   const Reach ahead = reach(target, point_, v, q, horizon);
   const bool instruction_done =
       is_blocked || reach(target, point_, velocity_[idx], q, horizon).best_time <= lead();
-  if (ahead.best_time <= lead() && ahead.best_m2 <= arrive) {
+  // A joint the experts consistently carry further on this move holds the arrival: the pose
+  // alone does not say how a joint that the subgoal's coordinates do not fix is set (a
+  // retaining curl). Once met, the move ends where it no longer approaches, inside the stay
+  // radius.
+  const bool had_goals = joint_goal_.size() > 0;
+  const bool adopt_due = !adopted_checked_ && current_ != out_.instructed &&
+                         current_ != still_ && current_since_ >= since_ &&
+                         time - current_since_ >= g.adopt_time - 1e-9;
+  if (!is_blocked && joint_goal_pending(q, v)) {
+    if (adopt_due) adopt_operator_move(q);
+    return;
+  }
+  if (!had_goals && ahead.best_time <= lead() && ahead.best_m2 <= arrive) {
     // Plan from where the operator will be when they act on the next instruction.
     plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.best_time));
+  } else if (had_goals && (ahead.best_time <= lead() || instruction_done) &&
+             mahalanobis2(target, point_, robot_.forward_kinematics(advance(q, v, lead()))) <=
+                 g.stay_mahalanobis2) {
+    plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, lead()));
   } else if (instruction_done && m2 <= arrive) {
     plan_from(target, out_.instructed, PlanEvent::kArrived, q);
   } else if (is_blocked) {
     replan_toward_target(PlanEvent::kBlocked, q);
   } else if (instruction_done) {
     replan_toward_target(PlanEvent::kNoProgress, q);
-  } else if (!adopted_checked_ && current_ != out_.instructed && current_ != still_ &&
-             current_since_ >= since_ && time - current_since_ >= g.adopt_time - 1e-9) {
+  } else if (adopt_due) {
     adopt_operator_move(q);
   }
 }

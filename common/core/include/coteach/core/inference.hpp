@@ -40,10 +40,14 @@ struct InstructionTarget {
   double distance = 0.0;       ///< [m] position still to go (object frame, Euclidean)
   double pitch_error = 0.0;    ///< [rad] target pitch minus current pitch, wrapped to (-pi, pi]
   double progress = 0.0;       ///< [0, 1] of the way from where this instruction started
+                               ///< (while a joint goal holds the move: that joint's share)
   /// The instruction lasts a time rather than leading to another subgoal: a hold, or a move the
   /// experts make without leaving the subgoal (the target is then the current subgoal).
   bool timed = false;
   double time_remaining = 0.0; ///< [s] of a timed instruction still to go
+  /// [rad] per joint, >= 0: the way still to a joint goal that holds the move (the angle the
+  /// experts carry that joint to on this move), 0 where none; empty when no goal holds it.
+  Eigen::VectorXd joint_to_go;
 };
 
 struct Instruction {
@@ -115,6 +119,10 @@ class Instructor {
     /// Where the move ends, in the target's object frame: the experts' arrival for this edge,
     /// or the target subgoal's mean.
     ObjectState point = ObjectState::Zero();
+    /// Per joint, the angle [rad] the move carries the joint to before it may end (the near
+    /// edge of the experts' consistent arrivals on this edge), NaN where none; empty: none.
+    Eigen::VectorXd joint_goal;
+    double joint_deadline = 0.0;  ///< [s] after the start, the goals no longer hold the move
   };
 
   /// Pose in subgoal k's object frame minus `point` (pitch wrapped).
@@ -157,6 +165,12 @@ class Instructor {
   bool excluded(PrimitiveCode code) const;
   /// [s] How early an instruction must come: the operator's reaction, at least one sample.
   double lead() const { return std::max(reaction_, sample_period_); }
+  /// The experts' consistent joint arrivals on edge e that primitive i still has to reach from
+  /// q (Candidate::joint_goal); empty when none.
+  Eigen::VectorXd joint_goals(const SubgoalEdge& e, std::size_t i, const Eigen::VectorXd& q) const;
+  /// A joint goal of the instruction is still ahead of where the operator will be a reaction
+  /// time from now (q moving on at v).
+  bool joint_goal_pending(const Eigen::VectorXd& q, const Eigen::VectorXd& v) const;
   void instruct(const Candidate& c, std::span<const Candidate> ranked, PlanEvent why,
                 const Eigen::VectorXd& q);
   void plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why, const Eigen::VectorXd& q);
@@ -208,6 +222,9 @@ class Instructor {
   double start_distance_ = 0.0;       // Mahalanobis distance to the target then
   double until_ = 0.0;                // [s] end of a timed instruction
   ObjectState point_ = ObjectState::Zero();  // where the instruction ends, in the target's frame
+  Eigen::VectorXd joint_goal_;        // the instruction's joint goals (Candidate::joint_goal)
+  Eigen::VectorXd joint_start_;       // [rad] joint positions when the instruction started
+  double joint_until_ = 0.0;          // [s] when they stop holding it
   PrimitiveCode replaced_ = 0;        // the instruction before the current one
   double replaced_at_ = -1e300;       // [s] when it was replaced
   bool adopted_checked_ = false;      // the current operator primitive was considered for adoption

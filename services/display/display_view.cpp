@@ -324,7 +324,8 @@ void fill_sticks(Frame& f, const Layout& layout) {
 std::string joint_goal_text(const Layout& layout, const msg::Instruction& instruction) {
   std::string out;
   for (const msg::JointCommand& c : instruction.joints()) {
-    if (!(c.goal_to_go() > 0.0) || !std::isfinite(c.goal_to_go()) || c.direction() == 0) continue;
+    // More than 100 rad is no joint's way: a hostile or broken value, not shown.
+    if (!(c.goal_to_go() > 0.0 && c.goal_to_go() <= 100.0) || c.direction() == 0) continue;
     for (const JointLayout& j : layout.joints) {
       if (j.name != c.joint()) continue;
       out += ", " + (c.direction() > 0 ? j.positive_action : j.negative_action) + " " +

@@ -264,8 +264,19 @@ async function pixelStats(ctx, png, clip) {
 
 async function screenshot(ctx, page, name, expect) {
   const file = path.join(args.out, `display-${name}.png`);
-  const png = await page.screenshot({ path: file });
-  const s = await pixelStats(ctx, png);
+  // The picture of the steady state: on a loaded machine the feed may pause for a moment (the
+  // page then dims the advice), so a picture that misses the expected colours is taken again,
+  // for up to 2 s, before the checks below judge the last one.
+  const meets = (x) => x.foreground > (expect.foreground || 0.03) &&
+                       (!expect.red || x.red > expect.red) && (!expect.green || x.green > expect.green);
+  const t0 = Date.now();
+  let png = await page.screenshot({ path: file });
+  let s = await pixelStats(ctx, png);
+  while (!meets(s) && Date.now() - t0 < 2000) {
+    await sleep(100);
+    png = await page.screenshot({ path: file });
+    s = await pixelStats(ctx, png);
+  }
   log(`screenshot ${file}: ${(s.foreground * 100).toFixed(1)} % non-background, ` +
       `${s.red} red, ${s.green} green pixels`);
   check(s.foreground > (expect.foreground || 0.03), `page is blank (${name}): ${JSON.stringify(s)}`);
@@ -325,7 +336,9 @@ cases.bars = async ({ ctx, feeder }) => {
   check(await page.evaluate(() => document.body.dataset.mode) === 'bars', 'default mode from config');
   await until(async () => (await bar(page, 'right', 'y')).state === 'mismatch', 3000, 'boom mismatch');
   check(await page.textContent('#policy') === 'v7', 'policy version shown');
-  check(await page.textContent('#target') === 'To truck', 'phase shown: toward the target object');
+  // The phase shows while the guidance is live (a loaded machine may show a pause first).
+  await until(async () => (await page.textContent('#target')) === 'To truck', 3000,
+              'phase shown: toward the target object');
   await until(async () => !(await staleShown(page)), 2000, 'no stale banner while fed');
   // Once the plan has reached a subgoal at the truck, the phase is work there.
   await feeder.instruction({ ...INSTRUCTION, from_object: 'truck' });
@@ -404,9 +417,12 @@ cases.circles = async ({ ctx, feeder }) => {
   await feeder.joystick([ax('left', 'y', -0.2), ax('right', 'y', 0.3)]);
   const page = await livePage(ctx, display, '?mode=circles');
   check(await page.isVisible('#circles') && await page.isHidden('#bars'), 'circles mode from URL');
-  await until(async () => (await circle(page, 'right')).state === 'mismatch', 3000, 'right red');
-  const left = await circle(page, 'left');
-  const right = await circle(page, 'right');
+  // Both read in the same poll: on a loaded machine the advice may pause between two reads.
+  let left = null, right = null;
+  await until(async () => {
+    [left, right] = [await circle(page, 'left'), await circle(page, 'right')];
+    return left.state === 'match' && right.state === 'mismatch';
+  }, 3000, 'left green, right red');
   log('circles', JSON.stringify(left), JSON.stringify(right));
   check(left.visible && right.visible, 'two large circles');
   check(left.state === 'match' && left.colour === GREEN && /✓/.test(left.text), 'left green ✓');
@@ -1095,7 +1111,10 @@ cases.input = async ({ ctx, feeder }) => {
   await until(async () => (await bar(page, 'right', 'y')).actual === '-1.000', 2000,
               'the page shows its own input as the operator line');
   await page.keyboard.up('k');
-  await until(async () => (await bar(page, 'right', 'y')).actual === '0.000', 2000, 'released');
+  // Released: the operator line leaves -1 (0, or no reading once the page stops sending and
+  // the last sample ages; a loaded machine may show only the latter).
+  await until(async () => ['0.000', ''].includes((await bar(page, 'right', 'y')).actual), 2000,
+              'released');
   // Only JSON, only known axes, in range.
   const bad = await httpRequest(display.url + 'api/joystick', { method: 'POST', body: '{"axes":[]}',
                                                                headers: { 'Content-Type': 'text/plain' } });

@@ -433,8 +433,11 @@ TEST_F(DisplayView, UntilLineProgressAndWhatFollows) {
   f = frame(&held, nullptr);
   EXPECT_EQ(f.until_text,
             "until the bucket is at the truck target — 0.12 m to go, arm in 0.12 rad more");
-  held.joints()[2].goal_to_go(std::nan(""));
-  EXPECT_EQ(frame(&held, nullptr).until_text, f.until_text.substr(0, f.until_text.find(',')));
+  for (const double bad : {std::nan(""), 1e300, -0.5}) {
+    held.joints()[2].goal_to_go(bad);
+    EXPECT_EQ(frame(&held, nullptr).until_text, f.until_text.substr(0, f.until_text.find(',')))
+        << bad;
+  }
 
   // A timed instruction lasts a time; progress is clamped to [0, 1].
   msg::Instruction timed = ins;

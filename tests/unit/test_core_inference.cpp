@@ -550,7 +550,8 @@ TEST(Instructor, AJointTheExpertsStopAtOneAngleCarriesTheMoveThere) {
   EXPECT_NEAR(furthest_swing(pose_only), 0.75, 0.06) << "the pose ends the swing near b";
   // On to 0.99 rad (1.0 less one sd), the end announced a reaction time early (the measured
   // one, about 0.13 s here, at 0.5 rad/s).
-  EXPECT_GT(furthest_swing(with_joints), 0.9) << "the swing goes on to where the experts stopped it";
+  EXPECT_GT(furthest_swing(with_joints), 0.9)
+      << "the swing goes on to where the experts stopped it";
   EXPECT_LE(furthest_swing(with_joints), 1.0);
   // Past b, still swinging: the progress shown is the joint's way to its goal, not the pose's
   // (which would fall as the pose leaves b behind).

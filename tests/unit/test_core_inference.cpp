@@ -555,13 +555,20 @@ TEST(Instructor, AJointTheExpertsStopAtOneAngleCarriesTheMoveThere) {
   EXPECT_LE(furthest_swing(with_joints), 1.0);
   // Past b, still swinging: the progress shown is the joint's way to its goal, not the pose's
   // (which would fall as the pose leaves b behind).
-  for (std::size_t i = 1; i < with_joints.q.size(); ++i) {
+  bool seen = false;
+  for (std::size_t i = 1; i < with_joints.q.size() && !seen; ++i) {
     if (with_joints.q[i][0] < 0.9 || with_joints.log[i].instructed != code("12")) continue;
-    EXPECT_GT(with_joints.log[i].target.progress, 0.85);
-    EXPECT_LT(with_joints.log[i].target.progress, 1.0);
-    EXPECT_GE(with_joints.log[i].target.progress, with_joints.log[i - 1].target.progress);
-    break;
+    const InstructionTarget& t = with_joints.log[i].target;
+    EXPECT_GT(t.progress, 0.85);
+    EXPECT_LT(t.progress, 1.0);
+    EXPECT_GE(t.progress, with_joints.log[i - 1].target.progress);
+    // The instruction says how much further: 0.99 rad less where the swing is.
+    ASSERT_EQ(t.joint_to_go.size(), 2);
+    EXPECT_NEAR(t.joint_to_go[0], 0.99 - with_joints.q[i][0], 1e-9);
+    EXPECT_EQ(t.joint_to_go[1], 0.0);
+    seen = true;
   }
+  EXPECT_TRUE(seen) << "the swing was still instructed past 0.9 rad";
   // The experts' angles spread wider than the subgoal's pose does along the swing: no goal.
   InstructionPolicy loose = p;
   loose.subgoals[e.to].covariance = sweep_policy(robot).subgoals[e.to].covariance;

@@ -370,9 +370,11 @@ TEST(Instructor, ConfidenceIsTheShareOfTheInstructionShown) {
       EXPECT_EQ(run.log[i].confidence, run.log[i - 1].confidence) << "sample " << i;
     }
   }
+  // The swings come once the wiggles have filled the experts' stay (1.2 s at b, 1.05 s at a):
+  // the timed wiggles are no longer candidates then, and the swing is all that is left.
   const std::vector<std::pair<const char*, double>> expected = {
-      {"12", 1.0}, {"21", 8.1 / 8.3}, {"23", 8.1 / 8.2}, {"32", 8.1 / 8.2},
-      {"21", 8.1 / 8.3}, {"23", 8.1 / 8.2}, {"12", 6.1 / 6.2}};
+      {"12", 1.0}, {"21", 8.1 / 8.3}, {"23", 8.1 / 8.2}, {"32", 1.0},
+      {"21", 8.1 / 8.3}, {"23", 8.1 / 8.2}, {"12", 1.0}};
   ASSERT_GE(decisions.size(), expected.size());
   for (std::size_t k = 0; k < expected.size(); ++k) {
     EXPECT_EQ(decisions[k].first, code(expected[k].first)) << "decision " << k;
@@ -439,6 +441,22 @@ const SubgoalEdge& swing_to_b(const InstructionPolicy& p) {
   return *e;
 }
 
+// Edges in the order training stores them (from, primitive string, to).
+void sort_edges(InstructionPolicy& p) {
+  std::sort(p.edges.begin(), p.edges.end(), [&](const SubgoalEdge& x, const SubgoalEdge& y) {
+    return std::tuple(x.from, primitive_to_string(x.primitive, 2), x.to) <
+           std::tuple(y.from, primitive_to_string(y.primitive, 2), y.to);
+  });
+}
+
+SubgoalEdge& edge_of(InstructionPolicy& p, std::size_t from, const char* primitive) {
+  const auto e = std::find_if(p.edges.begin(), p.edges.end(), [&](const SubgoalEdge& x) {
+    return x.from == from && x.primitive == code(primitive);
+  });
+  EXPECT_NE(e, p.edges.end()) << "no edge " << primitive << " out of subgoal " << from;
+  return *e;
+}
+
 // Largest swing angle [rad] of the run.
 double furthest_swing(const FollowerRun& run) {
   double m = -1e9;
@@ -460,10 +478,7 @@ TEST(Instructor, ATimedMoveThatLeavesItsSubgoalIsReplanned) {
   inside.duration_mean = inside.duration_max = 3.0;
   inside.arrival_offset.setZero();
   p.edges.push_back(inside);
-  std::sort(p.edges.begin(), p.edges.end(), [&](const SubgoalEdge& x, const SubgoalEdge& y) {
-    return std::tuple(x.from, primitive_to_string(x.primitive, 2), x.to) <
-           std::tuple(y.from, primitive_to_string(y.primitive, 2), y.to);
-  });
+  sort_edges(p);
   const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
 
   const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 750, 1);
@@ -582,6 +597,101 @@ TEST(Instructor, AJointTheExpertsStopAtOneAngleCarriesTheMoveThere) {
   const FollowerRun plain = follow(without_joint_arrivals(loose), robot, objects,
                                    Eigen::Vector2d(0.0, 0.0), 60, 1);
   EXPECT_NEAR(furthest_swing(tight_pose), furthest_swing(plain), 1e-9);
+}
+
+// The experts wiggle joint 1 at a (timed "21" and "23" moves that stay inside a) before they
+// swing to b; here they wiggle more often after "23" than they swing on, so the most likely move
+// after every wiggle is another wiggle: a loop that never leaves a. A stay is filled with timed
+// moves only for as long as the experts' stays lasted (their timed time at a per move that left
+// it: (20 + 18) x 0.6 s / 8 = 2.85 s); then only the move that leads on is left.
+TEST(Instructor, TimedMovesFillAStayOnlyAsLongAsTheExpertsStayed) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const std::size_t a = swing_to_b(p).from;
+  edge_of(p, a, "21").count = 20;
+  edge_of(p, a, "23").count = 18;
+  const auto i21 = static_cast<Eigen::Index>(*p.primitive_index(code("21")));
+  const auto i23 = static_cast<Eigen::Index>(*p.primitive_index(code("23")));
+  p.transition_counts[a](i23, i21) = 12.0;  // after "23": another "21" 12 times, "12" 6 times
+  p.transition_counts[a](i21, i23) = 20.0;
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 1500, 1);
+  EXPECT_GE(sweeps(run), 4);
+  // Every stay at a: from the first wiggle to the swing that leaves.
+  std::vector<double> stays;
+  double began = -1.0;
+  for (const Instruction& i : run.log) {
+    const bool wiggle = i.instructed == code("21") || i.instructed == code("23");
+    const bool at_a = i.target.subgoal == static_cast<int>(a);
+    if (wiggle && at_a && i.target.timed && began < 0.0) began = i.time;
+    if (i.instructed == code("12") && began >= 0.0) {
+      stays.push_back(i.time - began);
+      began = -1.0;
+    }
+  }
+  ASSERT_GE(stays.size(), 3u);
+  for (const double t : stays) {
+    EXPECT_GE(t, 2.85 - 0.1);  // as long as the experts' stays (5 wiggles of 0.6 s: 3.0 s)
+    EXPECT_LE(t, 2.85 + 0.6 + 0.1);
+  }
+}
+
+// b' is a second subgoal where b is (the experts pause there before swinging back: the
+// hold's states made their own cluster). From b the experts went on to b', and the machine is
+// already inside it: b' counts as reached, and what the experts do there follows (the 1 s hold,
+// then the swing back), instead of steering toward a subgoal further on and skipping it.
+TEST(Instructor, AlreadyInsideTheSubgoalTheExpertsWentToNextItCountsAsReached) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot, 25);  // 1.0 s hold at b after every swing
+  const std::size_t b = swing_to_b(p).to;
+  const std::size_t a = swing_to_b(p).from;
+  const std::size_t b2 = p.subgoal_count();
+  p.subgoals.push_back(p.subgoals[b]);
+  const auto n = static_cast<Eigen::Index>(p.subgoal_count());
+  p.subgoal_counts.conservativeResize(n, n);
+  p.subgoal_counts.row(n - 1).setZero();
+  p.subgoal_counts.col(n - 1).setZero();
+  p.subgoal_counts(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(a)) = 0.0;
+  p.subgoal_counts(static_cast<Eigen::Index>(b), n - 1) = 8.0;  // b -> b' -> a
+  p.subgoal_counts(n - 1, static_cast<Eigen::Index>(a)) = 8.0;
+  p.subgoal_start_counts.conservativeResize(n);
+  p.subgoal_start_counts[n - 1] = 0.0;
+  // At b' the experts hold, then swing back to a. At b they wiggle, then start the swing, which
+  // they count as arriving at b' (its first samples lie in b'): from b, that move is "already
+  // there", and nothing else leads on.
+  const auto np = static_cast<Eigen::Index>(p.primitive_count());
+  const auto index = [&](const char* c) {
+    return static_cast<Eigen::Index>(*p.primitive_index(code(c)));
+  };
+  p.transition_counts.push_back(Eigen::MatrixXd::Zero(np, np));
+  p.transition_counts.back()(index("23"), index("22")) = 8.0;  // the wiggle, the hold, the swing
+  p.transition_counts.back()(index("22"), index("32")) = 8.0;
+  SubgoalEdge hold = edge_of(p, b, "22");
+  SubgoalEdge back = edge_of(p, b, "32");
+  std::erase_if(p.edges,
+                [&](const SubgoalEdge& e) { return e.from == b && e.primitive == code("22"); });
+  edge_of(p, b, "32").to = b2;
+  hold.from = hold.to = b2;
+  back.from = b2;
+  p.edges.push_back(hold);
+  p.edges.push_back(back);
+  sort_edges(p);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 600, 1);
+  EXPECT_GE(sweeps(run), 2);
+  std::size_t at = 0;  // the first instruction planned from b'
+  while (at < run.log.size() && run.log[at].target.subgoal != static_cast<int>(b2)) ++at;
+  ASSERT_LT(at, run.log.size()) << "b' was never reached";
+  EXPECT_EQ(run.log[at].event, PlanEvent::kArrived);
+  EXPECT_EQ(run.log[at].instructed, stationary_primitive(2));
+  EXPECT_NEAR(run.log[at].target.time_remaining, 1.0, 0.1);
+  std::size_t end = at;
+  while (end < run.log.size() && run.log[end].instructed == stationary_primitive(2)) ++end;
+  ASSERT_LT(end, run.log.size());
+  EXPECT_EQ(run.log[end].instructed, code("32"));
+  EXPECT_EQ(run.log[end].target.subgoal, static_cast<int>(a));
 }
 
 TEST(ObjectsInPolicyOrder, MatchesByNameInThePolicysOrder) {

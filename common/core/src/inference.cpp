@@ -34,6 +34,9 @@ constexpr double kJacobianStep = 1e-4;
 // curled past the experts' pitch, and the re-plans that followed opened it: 31 % spills
 // against 1.6 % without; from 5 on, 1.6 %).
 constexpr std::size_t kJointGoalCount = 5;
+// Subgoals the plan may pass through in one decision because the machine is already inside
+// them (bounds the chain where several overlap).
+constexpr int kMaxHops = 4;
 
 double wrap_angle(double a) {
   a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
@@ -126,6 +129,19 @@ Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
   for (std::size_t k = policy.subgoal_count(); k-- > 0;) {
     edge_begin_[k] = std::min(edge_begin_[k], edge_begin_[k + 1]);
   }
+  // Per subgoal, the experts' time in holds and moves that stay there, per move that leaves it.
+  stay_budget_.assign(policy.subgoal_count(), 0.0);
+  std::vector<double> departures(policy.subgoal_count(), 0.0);
+  for (const SubgoalEdge& e : policy.edges) {
+    if (e.to == e.from) {
+      stay_budget_[e.from] += static_cast<double>(e.count) * e.duration_mean;
+    } else {
+      departures[e.from] += static_cast<double>(e.count);
+    }
+  }
+  for (std::size_t k = 0; k < stay_budget_.size(); ++k) {
+    stay_budget_[k] /= std::max(1.0, departures[k]);
+  }
   out_.desired_velocity = Eigen::VectorXd::Zero(dof);
   out_.joystick.assign(pattern_->axes.size(), 0.0);
   out_.ranked.reserve(3);
@@ -147,6 +163,7 @@ void Instructor::reset(std::span<const TaskObject> objects) {
   from_ = 0;
   visits_.assign(policy_.subgoal_count(), 0);
   visits_object_ = std::numeric_limits<std::size_t>::max();
+  stay_time_ = 0.0;
   plan_prev_ = 0;
   replaced_ = 0;
   replaced_at_ = -std::numeric_limits<double>::infinity();
@@ -288,41 +305,7 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
                                            static_cast<Eigen::Index>(edge.to)))
                    : probs[static_cast<Eigen::Index>(i)];
     c.weight = first * static_cast<double>(edge.count) / static_cast<double>(share);
-    if (edge.primitive == still_) {
-      if (only_target >= 0 || !inside || edge.duration_mean < g.min_hold || excluded(still_)) {
-        continue;
-      }
-      c.timed = true;
-      c.duration = edge.duration_mean;
-      c.target = static_cast<int>(from);
-      c.point = policy_.subgoals[from].mean;
-    } else if (edge.to == from) {
-      // A move that stays inside its subgoal has no destination to lead to: it lasts as long
-      // as the experts' did.
-      if (only_target >= 0 || !inside || excluded(edge.primitive) || blocked(i, q)) continue;
-      c.timed = true;
-      c.duration = edge.duration_mean;
-      c.target = static_cast<int>(from);
-      c.point = policy_.subgoals[from].mean;
-    } else {
-      if (only_target >= 0 && edge.to != static_cast<std::size_t>(only_target)) continue;
-      if (excluded(edge.primitive) || blocked(i, q)) continue;
-      // A subgoal reached this often since the plan came to this object is a loop (k12 -> k14
-      // -> k12 ...) that the experts leave: do not lead back into it.
-      if (only_target < 0 && visits_[edge.to] >= kMaxVisits) continue;
-      // Toward where the experts making this move arrived.
-      const ObjectState point = policy_.subgoals[edge.to].mean + edge.arrival_offset;
-      const double m2 = mahalanobis2(edge.to, point, pose);
-      if (m2 <= g.arrive_mahalanobis2) continue;  // already there
-      const Reach r = reach(edge.to, point, velocity_[i], q, kLookAhead);
-      // A move shorter than the operator's reaction would be overshot, unless it is already
-      // under way (the operator's own move being adopted).
-      if (!(r.best_m2 <= (1.0 - kMinGain) * m2) || (!under_way && r.best_time < lead())) continue;
-      c.target = static_cast<int>(edge.to);
-      c.point = point;
-      c.joint_goal = joint_goals(edge, i, q);
-      c.joint_deadline = edge.duration_max;
-    }
+    if (!executable(edge, q, pose, inside, only_target, under_way, c)) continue;
     // One candidate per primitive: its most likely destination.
     auto same = std::find_if(out.begin(), out.end(),
                              [&](const Candidate& o) { return o.primitive == c.primitive; });
@@ -335,6 +318,47 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
   // Best first; ties keep edge order (primitive string, then destination), so it is deterministic.
   std::stable_sort(out.begin(), out.end(),
                    [](const Candidate& a, const Candidate& b) { return a.weight > b.weight; });
+}
+
+bool Instructor::executable(const SubgoalEdge& edge, const Eigen::VectorXd& q, const Pose& pose,
+                            bool inside, int only_target, bool under_way, Candidate& c) const {
+  const GuidanceParams& g = policy_.params.guidance;
+  const std::size_t i = *policy_.primitive_index(edge.primitive);
+  const std::size_t from = edge.from;
+  const bool hold = edge.primitive == still_;
+  if (hold || edge.to == from) {
+    // A hold, or a move that stays inside its subgoal: no destination to lead to, it lasts as
+    // long as the experts' did. Timed instructions fill a stay only for as long as the experts'
+    // stays lasted: past that, following the most likely move inside goes round a loop (stroke,
+    // tap, pause, stroke ...) that the experts leave, and only the moves that lead on are left.
+    if (only_target >= 0 || !inside || stay_time_ >= stay_budget_[from] ||
+        excluded(edge.primitive) || (hold ? edge.duration_mean < g.min_hold : blocked(i, q))) {
+      return false;
+    }
+    c.timed = true;
+    c.duration = edge.duration_mean;
+    c.target = static_cast<int>(from);
+    c.point = policy_.subgoals[from].mean;
+    return true;
+  }
+  if (only_target >= 0 && edge.to != static_cast<std::size_t>(only_target)) return false;
+  if (excluded(edge.primitive) || blocked(i, q)) return false;
+  // A subgoal reached this often since the plan came to this object is a loop (k12 -> k14
+  // -> k12 ...) that the experts leave: do not lead back into it.
+  if (only_target < 0 && visits_[edge.to] >= kMaxVisits) return false;
+  // Toward where the experts making this move arrived.
+  const ObjectState point = policy_.subgoals[edge.to].mean + edge.arrival_offset;
+  const double m2 = mahalanobis2(edge.to, point, pose);
+  if (m2 <= g.arrive_mahalanobis2) return false;  // already there
+  const Reach r = reach(edge.to, point, velocity_[i], q, kLookAhead);
+  // A move shorter than the operator's reaction would be overshot, unless it is already
+  // under way (the operator's own move being adopted).
+  if (!(r.best_m2 <= (1.0 - kMinGain) * m2) || (!under_way && r.best_time < lead())) return false;
+  c.target = static_cast<int>(edge.to);
+  c.point = point;
+  c.joint_goal = joint_goals(edge, i, q);
+  c.joint_deadline = edge.duration_max;
+  return true;
 }
 
 Eigen::VectorXd Instructor::joint_goals(const SubgoalEdge& e, std::size_t i,
@@ -427,6 +451,7 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
   t.timed = c.timed;
   until_ = now_ + c.duration;
   since_ = now_;
+  if (c.timed) stay_time_ += c.duration;
   joint_goal_ = c.joint_goal;
   joint_start_ = q;
   joint_until_ = now_ + c.joint_deadline + lead();
@@ -438,50 +463,67 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
 
 void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
                            const Eigen::VectorXd& q) {
-  from_ = from;
-  plan_prev_ = prev;
-  out_.from_object = policy_.subgoals[from].object;
-  if (why == PlanEvent::kArrived || why == PlanEvent::kStart) {
-    if (out_.from_object != visits_object_) {  // a new visit to an object: its loops start over
-      std::fill(visits_.begin(), visits_.end(), 0);
-      visits_object_ = out_.from_object;
-    }
-    ++visits_[from];
-  }
-  std::vector<Candidate> cands;
-  candidates_at(from, prev, q, -1, cands);
-  if (!cands.empty()) {
-    instruct(cands.front(), cands, why, q);
-    return;
-  }
-  // Nothing the experts did here helps from this state: close the distance to the subgoals that
-  // Pi says follow this one, most likely first.
-  const Eigen::MatrixXd pi = policy_.subgoal_transitions();
-  std::vector<std::size_t> order;
-  for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
-    if (k != from) order.push_back(k);
-  }
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return pi(static_cast<Eigen::Index>(from), static_cast<Eigen::Index>(a)) >
-           pi(static_cast<Eigen::Index>(from), static_cast<Eigen::Index>(b));
-  });
   const Pose pose = robot_.forward_kinematics(q);
-  for (const std::size_t k : order) {
-    if (mahalanobis2(k, pose) <= policy_.params.guidance.arrive_mahalanobis2) continue;
-    Candidate c;
-    if (closed_loop(static_cast<int>(k), policy_.subgoals[k].mean, q, c)) {
-      instruct(c, std::span<const Candidate>(&c, 1), why, q);
+  for (int hop = 0;; ++hop) {
+    from_ = from;
+    plan_prev_ = prev;
+    out_.from_object = policy_.subgoals[from].object;
+    if (why == PlanEvent::kArrived || why == PlanEvent::kStart) {
+      if (out_.from_object != visits_object_) {  // a new visit to an object: its loops start over
+        std::fill(visits_.begin(), visits_.end(), 0);
+        visits_object_ = out_.from_object;
+      }
+      ++visits_[from];
+      stay_time_ = 0.0;
+    }
+    std::vector<Candidate> cands;
+    candidates_at(from, prev, q, -1, cands);
+    if (!cands.empty()) {
+      instruct(cands.front(), cands, why, q);
       return;
     }
+    // Nothing the experts did here helps from this state: close the distance to the subgoals
+    // that Pi says follow this one, most likely first.
+    const Eigen::MatrixXd pi = policy_.subgoal_transitions();
+    std::vector<std::size_t> order;
+    for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
+      if (k != from) order.push_back(k);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return pi(static_cast<Eigen::Index>(from), static_cast<Eigen::Index>(a)) >
+             pi(static_cast<Eigen::Index>(from), static_cast<Eigen::Index>(b));
+    });
+    int there = -1;  // a subgoal the experts went on to from here, and the machine is already at
+    for (const std::size_t k : order) {
+      if (mahalanobis2(k, pose) <= policy_.params.guidance.arrive_mahalanobis2) {
+        if (hop < kMaxHops && visits_[k] < kMaxVisits &&
+            policy_.subgoal_counts(static_cast<Eigen::Index>(from),
+                                   static_cast<Eigen::Index>(k)) > 0.0) {
+          there = static_cast<int>(k);
+          break;
+        }
+        continue;
+      }
+      Candidate c;
+      if (closed_loop(static_cast<int>(k), policy_.subgoals[k].mean, q, c)) {
+        instruct(c, std::span<const Candidate>(&c, 1), why, q);
+        return;
+      }
+    }
+    if (there < 0) break;
+    // Already where the experts went next (neighbouring subgoals overlap): that subgoal is
+    // reached, and the plan goes on from it instead of steering back to one it has left.
+    from = static_cast<std::size_t>(there);
+    why = PlanEvent::kArrived;
   }
   // No motion brings the machine closer to any subgoal: hold, and look again after a while.
   Candidate hold;
   hold.primitive = still_;
-  hold.target = static_cast<int>(from);
+  hold.target = static_cast<int>(from_);
   hold.timed = true;
   hold.duration = policy_.params.guidance.min_hold;
   hold.weight = 1.0;
-  hold.point = policy_.subgoals[from].mean;
+  hold.point = policy_.subgoals[from_].mean;
   instruct(hold, std::span<const Candidate>(&hold, 1), why, q);
 }
 
@@ -849,6 +891,7 @@ void Instructor::adopt_operator_move(const Eigen::VectorXd& q) {
       return x.primitive == current_;
     });
     if (own != cands.end()) {
+      if (here != from_) stay_time_ = 0.0;
       from_ = here;
       out_.from_object = policy_.subgoals[here].object;
       plan_prev_ = previous_;

@@ -160,6 +160,10 @@ class Instructor {
   void candidates_at(std::size_t from, PrimitiveCode prev, const Eigen::VectorXd& q,
                      int only_target,
                      std::vector<Candidate>& out, bool under_way = false) const;
+  /// Whether the experts' edge is an instruction the plan can give from q (fills in c's target,
+  /// timing and goals): see candidates_at.
+  bool executable(const SubgoalEdge& edge, const Eigen::VectorXd& q, const Pose& pose,
+                  bool inside, int only_target, bool under_way, Candidate& c) const;
   bool closed_loop(int target, const ObjectState& point, const Eigen::VectorXd& q,
                    Candidate& out) const;
   bool excluded(PrimitiveCode code) const;
@@ -217,6 +221,10 @@ class Instructor {
   std::size_t from_ = 0;              // subgoal the plan last reached
   std::vector<int> visits_;           // per subgoal: arrivals since the plan came to its object
   std::size_t visits_object_ = 0;     // the object of that visit
+  /// [s] per subgoal: the experts' time there in holds and moves that stay inside it, per move
+  /// that leaves it (sum of count x mean duration over its timed edges, over its leaving count).
+  std::vector<double> stay_budget_;
+  double stay_time_ = 0.0;            // [s] of timed instructions since the plan got to from_
   PrimitiveCode plan_prev_ = 0;       // primitive that brought the plan there (0 = none)
   double since_ = 0.0;                // [s] when the instruction started
   double start_distance_ = 0.0;       // Mahalanobis distance to the target then

@@ -80,13 +80,15 @@ TEST(PublishGate, PolicyThatNeverArrivesIsHeldBackForCompletion) {
   EXPECT_TRUE(has_reason(r, "cycle ratio unmeasured: no cycle completed")) << r.reason_text();
 }
 
-// One demonstration of two cycles is too few to learn where the load tips: the follower
-// completes most cycles (0.92 at the gate's defaults) but spills 0.29 of its loads.
+// One demonstration of a single cycle is too few to learn where the load tips: the follower
+// spills 0.70 of its loads at the gate's defaults (and completes 36 of 60 cycles). (Two cycles
+// of this expert were too few before the openings of docs/algorithms.md §4: 0.143 spills per
+// load; with them 0.091, under the gate's 0.1.)
 TEST(PublishGate, PolicyFromTooFewDemosIsHeldBackForSpills) {
   const sim::World& w = sim::world("excavator");
   sim::SimOptions o;
   o.demos = 1;
-  o.cycles = 2;
+  o.cycles = 1;
   o.seed = 74;
   std::vector<Demonstration> demos;
   for (const auto& d : w.simulate(o).demos) demos.push_back(d.demo);
@@ -94,7 +96,7 @@ TEST(PublishGate, PolicyFromTooFewDemosIsHeldBackForSpills) {
   weak.robot_hash = io::robot_hash(w.robot);
   PublishGate gate{PublishGateConfig{}};
   const GateResult r = gate.evaluate(weak, &w.robot);
-  print("1 demo of 2 cycles", r);
+  print("1 demo of 1 cycle", r);
   EXPECT_FALSE(r.passed);
   EXPECT_TRUE(has_reason(r, "spills per load ")) << r.reason_text();
   EXPECT_NE(r.reason_text().find(" > 0.1"), std::string::npos) << r.reason_text();

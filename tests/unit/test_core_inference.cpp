@@ -694,6 +694,41 @@ TEST(Instructor, AlreadyInsideTheSubgoalTheExpertsWentToNextItCountsAsReached) {
   EXPECT_EQ(run.log[end].target.subgoal, static_cast<int>(a));
 }
 
+// An episode opens the way the experts opened theirs (SubgoalEdge::openings): here they began
+// at a with the wiggle before the first swing, which the general rule at a never instructs
+// first (by Pi, a leads to b: the swing). Later visits to a follow the general rule.
+TEST(Instructor, AnEpisodeOpensTheWayTheExpertsOpenedTheirs) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const std::size_t a = swing_to_b(p).from;
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun plain = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 600, 1);
+  EXPECT_EQ(plain.log.front().instructed, code("12"));
+
+  edge_of(p, a, "21").openings = 2;
+  edge_of(p, a, "23").openings = 2;
+  edge_of(p, a, "12").openings = 1;
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 600, 1);
+  EXPECT_EQ(run.log.front().instructed, code("21"));
+  EXPECT_EQ(run.log.front().event, PlanEvent::kStart);
+  EXPECT_TRUE(run.log.front().target.timed);
+  EXPECT_NEAR(run.log.front().confidence, 0.4, 1e-9);  // 2 of the 5 openings
+  EXPECT_GE(sweeps(run), 2);
+  // Back at a after the first sweep, the plan is the general one again: as without openings.
+  const auto back = [](const FollowerRun& r) {
+    std::vector<PrimitiveCode> out;
+    bool away = false;
+    for (const Instruction& i : r.log) {
+      if (i.instructed == code("32")) away = true;
+      if (away && i.changed) out.push_back(i.instructed);
+    }
+    return out;
+  };
+  const std::vector<PrimitiveCode> later = back(run), later_plain = back(plain);
+  ASSERT_GE(later.size(), 4u);
+  EXPECT_TRUE(std::equal(later.begin(), later.begin() + 4, later_plain.begin()));
+}
+
 TEST(ObjectsInPolicyOrder, MatchesByNameInThePolicysOrder) {
   InstructionPolicy policy;
   policy.object_names = {"truck", "pile"};

@@ -212,5 +212,56 @@ TEST(Policy, EdgesKeepTheExpertsJointArrivals) {
   EXPECT_EQ(without, 1u);
 }
 
+// An opening (SubgoalEdge::openings): a demonstration that begins with a pause and a wiggle of
+// joint 1 at a before its first swing opens with the wiggle ("21", "23") and the swing ("12")
+// that leaves a; the later wiggles and swings, and the initial pause, are not openings.
+TEST(Policy, EdgesCountTheMovesThatOpenedEachDemonstration) {
+  const RobotModel robot = test::planar_robot(2);
+  auto demo = [&](int cycles) {
+    std::vector<Eigen::RowVector2d> v;
+    auto hold = [&](double a, double b, int n) {
+      for (int i = 0; i < n; ++i) v.emplace_back(a, b);
+    };
+    hold(0.0, 0.0, 10);  // 22: the pause before anything happens
+    hold(0.0, 0.4, 15);  // 21, 23: the wiggle at a
+    hold(0.0, -0.4, 15);
+    for (int c = 0; c < cycles; ++c) {
+      hold(0.5, 0.0, 40);  // 12: to b
+      hold(0.0, 0.4, 15);
+      hold(0.0, -0.4, 15);
+      hold(-0.5, 0.0, 40);  // 32: back to a
+      hold(0.0, 0.4, 15);
+      hold(0.0, -0.4, 15);
+    }
+    Eigen::MatrixXd m(static_cast<Eigen::Index>(v.size()), 2);
+    for (std::size_t i = 0; i < v.size(); ++i) m.row(static_cast<Eigen::Index>(i)) = v[i];
+    Demonstration d = test::demo_from_velocity(robot, m);
+    d.objects = {{"a", d.pose.row(0).transpose().head<3>()},
+                 {"b", d.pose.row(80).transpose().head<3>()}};
+    return d;
+  };
+  PolicyParams params;
+  params.dpmirl.lambda = 0.002;
+  const std::vector<Demonstration> demos{demo(3), demo(2)};
+  const InstructionPolicy p = train_policy(robot, demos, params);
+  std::size_t openings = 0;
+  for (const SubgoalEdge& e : p.edges) {
+    EXPECT_LE(e.openings, e.count);
+    openings += e.openings;
+    const std::string code = primitive_to_string(e.primitive, 2);
+    if (e.openings > 0) {
+      EXPECT_EQ(p.subgoals[e.from].object, 0u) << code << ": the openings are all at a";
+      EXPECT_NE(e.primitive, stationary_primitive(2)) << "the first pause is not an opening";
+    }
+    if (code == "12") {
+      EXPECT_EQ(e.openings, 2u) << "each demo's first swing opens it";
+    }
+    if (code == "32") {
+      EXPECT_EQ(e.openings, 0u);
+    }
+  }
+  EXPECT_EQ(openings, 6u);  // "21", "23" and "12" in each of the two
+}
+
 }  // namespace
 }  // namespace coteach

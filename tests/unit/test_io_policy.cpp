@@ -95,6 +95,7 @@ InstructionPolicy make_policy() {
   p.edges[0].arrival_offset << 0.01, -0.02, 0.005, 0.125;
   p.edges[0].arrival_joints = Eigen::Vector2d(0.75, -0.5);
   p.edges[0].arrival_joints_sd = Eigen::Vector2d(0.0625, 0.125);
+  p.edges[0].openings = 2;
   p.params.guidance.approach_time = 0.25;
   p.params.guidance.stay_mahalanobis2 = 20.0;
   return p;
@@ -136,7 +137,9 @@ void expect_same(const InstructionPolicy& a, const InstructionPolicy& b) {
     EXPECT_EQ(a.edges[e].arrival_offset, b.edges[e].arrival_offset);
     EXPECT_EQ(a.edges[e].arrival_joints, b.edges[e].arrival_joints);
     EXPECT_EQ(a.edges[e].arrival_joints_sd, b.edges[e].arrival_joints_sd);
+    EXPECT_EQ(a.edges[e].openings, b.edges[e].openings);
   }
+  EXPECT_EQ(b.edges[0].openings, 2u);
   EXPECT_EQ(b.edges[0].arrival_joints.size(), 2);
   EXPECT_EQ(b.edges[1].arrival_joints.size(), 0) << "none stays none";
   EXPECT_EQ(a.segmentation.params.eta, b.segmentation.params.eta);
@@ -369,7 +372,7 @@ TEST(PolicyYaml, FilesWithoutTheLaterOptionalKeysStillLoad) {
   const std::size_t stay = text.find("    stay_mahalanobis2: ");
   ASSERT_NE(stay, std::string::npos);
   text.erase(stay, text.find('\n', stay) + 1 - stay);
-  int erased = 0;
+  int erased = 0;  // arrival_offset and everything after it (joint arrivals, openings)
   for (std::size_t at; (at = text.find(", arrival_offset: [")) != std::string::npos; ++erased) {
     text.erase(at, text.find('}', at) - at);
   }
@@ -379,6 +382,7 @@ TEST(PolicyYaml, FilesWithoutTheLaterOptionalKeysStillLoad) {
   for (const coteach::SubgoalEdge& e : p.edges) {
     EXPECT_TRUE(e.arrival_offset.isZero()) << e.from;
     EXPECT_EQ(e.arrival_joints.size(), 0) << e.from;
+    EXPECT_EQ(e.openings, 0u) << e.from;
   }
 }
 
@@ -447,6 +451,8 @@ TEST(PolicyYaml, ValidationNamesLineAndField) {
       {", arrival_joints_sd: [0.0625, 0.125]", "", "edges[0].arrival_joints", "come together"},
       {"arrival_joints_sd: [0.0625, 0.125]", "arrival_joints_sd: [0.0625, -0.125]", "edges[0].arrival_joints_sd", "from 0 to 100"},
       {"arrival_joints: [0.75, -0.5]", "arrival_joints: [0.75]", "edges[0].arrival_joints", "expected 2 numbers"},
+      {"openings: 2", "openings: 4", "edges[0].openings", "at most count"},
+      {"openings: 2", "openings: -2", "edges[0].openings", "must not be negative"},
       {"training:\n", "extra: 1\ntraining:\n", "extra", "unknown key"},
       {"  smoothing: 0.1", "  smoothing: .nan", "params.smoothing", "finite"},
       {"  smoothing: 0.1", "  smoothing: -0.1", "params.smoothing", "must be in"},

@@ -164,6 +164,8 @@ void Instructor::reset(std::span<const TaskObject> objects) {
   visits_.assign(policy_.subgoal_count(), 0);
   visits_object_ = std::numeric_limits<std::size_t>::max();
   stay_time_ = 0.0;
+  opening_ = false;
+  opening_from_ = 0;
   plan_prev_ = 0;
   replaced_ = 0;
   replaced_at_ = -std::numeric_limits<double>::infinity();
@@ -274,9 +276,16 @@ bool Instructor::excluded(PrimitiveCode code) const {
 }
 
 void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen::VectorXd& q,
-                               int only_target, std::vector<Candidate>& out,
-                               bool under_way) const {
+                               int only_target, std::vector<Candidate>& out, bool under_way,
+                               bool opening) const {
   out.clear();
+  std::size_t openings = 0;  // the experts' opening moves from here (SubgoalEdge::openings)
+  if (opening) {
+    for (std::size_t e = edge_begin_[from]; e < edge_begin_[from + 1]; ++e) {
+      openings += policy_.edges[e].openings;
+    }
+    if (openings == 0) return;
+  }
   const GuidanceParams& g = policy_.params.guidance;
   const Eigen::VectorXd probs = next_probabilities(from, prev);
   // Without evidence for the previous primitive here, Pi says where the experts went next.
@@ -305,6 +314,11 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
                                            static_cast<Eigen::Index>(edge.to)))
                    : probs[static_cast<Eigen::Index>(i)];
     c.weight = first * static_cast<double>(edge.count) / static_cast<double>(share);
+    if (opening) {
+      // How the experts opened their demonstrations here: the share of their openings.
+      if (edge.openings == 0) continue;
+      c.weight = static_cast<double>(edge.openings) / static_cast<double>(openings);
+    }
     if (!executable(edge, q, pose, inside, only_target, under_way, c)) continue;
     // One candidate per primitive: its most likely destination.
     auto same = std::find_if(out.begin(), out.end(),
@@ -476,8 +490,15 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
       ++visits_[from];
       stay_time_ = 0.0;
     }
+    if (why == PlanEvent::kArrived && from != opening_from_) opening_ = false;
     std::vector<Candidate> cands;
-    candidates_at(from, prev, q, -1, cands);
+    // Until the plan has left the subgoal where the episode began, the experts' openings there
+    // lead (every demonstration began empty-handed; the pose alone cannot tell an empty bucket
+    // from a loaded one); where none applies, their moves there in general.
+    if (opening_ && from == opening_from_) {
+      candidates_at(from, prev, q, -1, cands, false, true);
+    }
+    if (cands.empty()) candidates_at(from, prev, q, -1, cands);
     if (!cands.empty()) {
       instruct(cands.front(), cands, why, q);
       return;
@@ -680,7 +701,9 @@ const Instruction& Instructor::step(double time, const double* position, const d
 
   // The plan: do `instructed` until the target is reached (docs/algorithms.md, section 4).
   if (!started_) {
-    plan_from(start_subgoal(pose, most_likely), current_, PlanEvent::kStart, q);
+    opening_from_ = opening_subgoal(pose, q, most_likely);
+    opening_ = true;
+    plan_from(opening_from_, current_, PlanEvent::kStart, q);
     started_ = true;
   } else if (out_.target.timed) {
     advance_timed(time, q, pose);
@@ -755,6 +778,31 @@ std::size_t Instructor::start_subgoal(const Pose& pose, int most_likely) const {
     }
   }
   return best;
+}
+
+// The subgoal an episode's plan opens from: of the subgoals where the experts' demonstrations
+// began, the most likely (the start prior and the pose, as in start_subgoal) from which one of
+// their openings leads on from this state; else start_subgoal's choice.
+std::size_t Instructor::opening_subgoal(const Pose& pose, const Eigen::VectorXd& q,
+                                        int most_likely) const {
+  const Eigen::VectorXd& starts = policy_.subgoal_start_counts;
+  if (starts.size() != static_cast<Eigen::Index>(policy_.subgoal_count())) {
+    return start_subgoal(pose, most_likely);
+  }
+  std::vector<std::pair<double, std::size_t>> order;  // (-log posterior, subgoal)
+  for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
+    const double n = starts[static_cast<Eigen::Index>(k)];
+    if (n > 0.0) {
+      order.emplace_back(-(std::log(n) + log_norm_[k] - 0.5 * mahalanobis2(k, pose)), k);
+    }
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<Candidate> cands;
+  for (const auto& [score, k] : order) {
+    candidates_at(k, current_, q, -1, cands, false, true);
+    if (!cands.empty()) return k;
+  }
+  return start_subgoal(pose, most_likely);
 }
 
 std::pair<int, int> Instructor::update_subgoal(const Pose& pose) {
@@ -892,6 +940,7 @@ void Instructor::adopt_operator_move(const Eigen::VectorXd& q) {
     });
     if (own != cands.end()) {
       if (here != from_) stay_time_ = 0.0;
+      opening_ = false;
       from_ = here;
       out_.from_object = policy_.subgoals[here].object;
       plan_prev_ = previous_;

@@ -197,9 +197,17 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
     at += segs.size();
     if (segs.empty()) continue;
     p.subgoal_start_counts[assignment[base]] += 1.0;
+    // The opening: from the first motion, while still in the subgoal where the demo began,
+    // through the move that leaves it.
+    const PrimitiveCode still = stationary_primitive(dof);
+    std::size_t opening = 0;
+    while (opening < segs.size() && segs[opening].primitive == still) ++opening;
+    bool opened = false;
     for (std::size_t i = 0; i + 1 < segs.size(); ++i) {
       const int z0 = assignment[base + i];
       const int z1 = assignment[base + i + 1];
+      const bool opens = i >= opening && !opened && z0 == assignment[base];
+      opened = opened || (i >= opening && (!opens || z1 != z0));
       if (z0 != z1) p.subgoal_counts(z0, z1) += 1.0;
       const auto from = static_cast<std::size_t>(z0), to = static_cast<std::size_t>(z1);
       const std::tuple key{from, primitive_to_string(segs[i].primitive, dof), to};
@@ -226,6 +234,7 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
         squares[key] += q.cwiseAbs2();
       }
       ++e.count;
+      if (opens) ++e.openings;
       const auto a = static_cast<Eigen::Index>(index[segs[i].primitive]);
       const auto b = static_cast<Eigen::Index>(index[segs[i + 1].primitive]);
       p.transition_counts[static_cast<std::size_t>(z1)](a, b) += 1.0;

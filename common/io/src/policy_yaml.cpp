@@ -122,6 +122,7 @@ std::string body_to_yaml(const InstructionPolicy& p) {
                 ? std::string()
                 : ", arrival_joints: " + flow_vector(e.arrival_joints) +
                       ", arrival_joints_sd: " + flow_vector(e.arrival_joints_sd)) +
+           (e.openings == 0 ? std::string() : ", openings: " + std::to_string(e.openings)) +
            "}\n";
   }
   return out;
@@ -533,10 +534,10 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
   std::tuple<std::size_t, std::string, std::size_t> previous_key;
   for (std::size_t i = 0; i < e_count; ++i) {
     const Node item = r.at(edges, i);
-    // `arrival_offset` and `arrival_joints` (with `arrival_joints_sd`) were added within schema
-    // coteach-policy/2: without them, zero (the subgoal's mean) and none.
+    // `arrival_offset`, `arrival_joints` (with `arrival_joints_sd`) and `openings` were added
+    // within schema coteach-policy/2: without them, zero (the subgoal's mean), none and 0.
     r.check_keys(item, {"from", "primitive", "to", "count", "duration_mean", "duration_max"},
-                 {"arrival_offset", "arrival_joints", "arrival_joints_sd"});
+                 {"arrival_offset", "arrival_joints", "arrival_joints_sd", "openings"});
     SubgoalEdge e;
     for (auto [key, field] : {std::pair{"from", &e.from}, std::pair{"to", &e.to}}) {
       const Node n = r.get(item, key);
@@ -567,6 +568,10 @@ InstructionPolicy parse_policy(const std::string& text, const std::string& sourc
       }
     }
     read_arrival_joints(r, item, dof, e);
+    if (const auto openings = r.find(item, "openings")) {
+      e.openings = r.count(*openings);
+      if (e.openings > e.count) r.fail(*openings, "must be at most count");
+    }
     std::tuple<std::size_t, std::string, std::size_t> key{e.from, text_code, e.to};
     if (i > 0 && !(previous_key < key)) {
       r.fail(item, "edges must be sorted by (from, primitive, to) without duplicates");

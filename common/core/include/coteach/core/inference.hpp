@@ -157,9 +157,10 @@ class Instructor {
   Eigen::VectorXd next_probabilities(std::size_t k, PrimitiveCode prev) const;
   /// The experts' data has transitions out of `prev` at subgoal k.
   bool has_data(std::size_t k, PrimitiveCode prev) const;
+  /// opening: only the experts' openings (SubgoalEdge::openings), weighted by their share.
   void candidates_at(std::size_t from, PrimitiveCode prev, const Eigen::VectorXd& q,
-                     int only_target,
-                     std::vector<Candidate>& out, bool under_way = false) const;
+                     int only_target, std::vector<Candidate>& out, bool under_way = false,
+                     bool opening = false) const;
   /// Whether the experts' edge is an instruction the plan can give from q (fills in c's target,
   /// timing and goals): see candidates_at.
   bool executable(const SubgoalEdge& edge, const Eigen::VectorXd& q, const Pose& pose,
@@ -187,6 +188,7 @@ class Instructor {
   void note_response();
   std::pair<int, int> update_subgoal(const Pose& pose);  // previous subgoal, most likely
   std::size_t start_subgoal(const Pose& pose, int most_likely) const;
+  std::size_t opening_subgoal(const Pose& pose, const Eigen::VectorXd& q, int most_likely) const;
   void judge_erroneous(bool had_instruction);
   void advance_timed(double time, const Eigen::VectorXd& q, const Pose& pose);
   void advance_toward_target(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
@@ -224,6 +226,8 @@ class Instructor {
   /// [s] per subgoal: the experts' time there in holds and moves that stay inside it, per move
   /// that leaves it (sum of count x mean duration over its timed edges, over its leaving count).
   std::vector<double> stay_budget_;
+  bool opening_ = false;              // the plan has not yet left the episode's first subgoal
+  std::size_t opening_from_ = 0;      // that subgoal
   double stay_time_ = 0.0;            // [s] of timed instructions since the plan got to from_
   PrimitiveCode plan_prev_ = 0;       // primitive that brought the plan there (0 = none)
   double since_ = 0.0;                // [s] when the instruction started

@@ -93,6 +93,10 @@ struct SubgoalEdge {
   /// them, or segments that carry no joint positions).
   Eigen::VectorXd arrival_joints;
   Eigen::VectorXd arrival_joints_sd;
+  /// Of those segments, how many opened a demonstration: its first motion and the moves after
+  /// it while the expert was still in the subgoal where the demonstration began, up to the move
+  /// that left it. 0 for most edges; a policy file without them has none.
+  std::size_t openings = 0;
 };
 
 struct TrainingSummary {

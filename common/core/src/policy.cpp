@@ -172,6 +172,41 @@ std::map<PrimitiveCode, std::size_t> fill_primitives(InstructionPolicy& p,
   return index;
 }
 
+// Per segment of one demonstration (z: their subgoals), whether it opened the demonstration
+// (SubgoalEdge::openings): from the first motion, while still in the subgoal where the
+// demonstration began, through the move that leaves it.
+std::vector<bool> opening_segments(std::span<const Segment> segs, std::span<const int> z,
+                                   std::size_t dof) {
+  std::vector<bool> opens(segs.size(), false);
+  const PrimitiveCode still = stationary_primitive(dof);
+  std::size_t i = 0;
+  while (i < segs.size() && segs[i].primitive == still) ++i;
+  for (; i + 1 < segs.size() && z[i] == z.front(); ++i) {
+    opens[i] = true;
+    if (z[i + 1] != z[i]) break;  // the move that left
+  }
+  return opens;
+}
+
+// An edge's sums divided into means, and its joint arrivals' sample standard deviation (n - 1;
+// 0 for a single segment) from the sum of squares; squares null: the edge has no joint arrivals.
+void finish_edge(SubgoalEdge& e, const Eigen::VectorXd* squares) {
+  const auto n = static_cast<double>(e.count);
+  e.duration_mean /= n;
+  e.arrival_offset /= n;
+  if (squares == nullptr) {
+    e.arrival_joints.resize(0);
+    return;
+  }
+  const Eigen::VectorXd sum = e.arrival_joints;
+  e.arrival_joints /= n;
+  e.arrival_joints_sd = Eigen::VectorXd::Zero(sum.size());
+  if (e.count >= 2) {
+    e.arrival_joints_sd =
+        ((*squares - sum.cwiseProduct(e.arrival_joints)) / (n - 1.0)).cwiseMax(0.0).cwiseSqrt();
+  }
+}
+
 // Pi, pi(X) and the edges (duration, where the experts arrived) from consecutive segments,
 // `assignment` being each segment's subgoal in dataset order.
 void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos,
@@ -197,17 +232,11 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
     at += segs.size();
     if (segs.empty()) continue;
     p.subgoal_start_counts[assignment[base]] += 1.0;
-    // The opening: from the first motion, while still in the subgoal where the demo began,
-    // through the move that leaves it.
-    const PrimitiveCode still = stationary_primitive(dof);
-    std::size_t opening = 0;
-    while (opening < segs.size() && segs[opening].primitive == still) ++opening;
-    bool opened = false;
+    const std::vector<bool> opens =
+        opening_segments(segs, {assignment.data() + base, segs.size()}, dof);
     for (std::size_t i = 0; i + 1 < segs.size(); ++i) {
       const int z0 = assignment[base + i];
       const int z1 = assignment[base + i + 1];
-      const bool opens = i >= opening && !opened && z0 == assignment[base];
-      opened = opened || (i >= opening && (!opens || z1 != z0));
       if (z0 != z1) p.subgoal_counts(z0, z1) += 1.0;
       const auto from = static_cast<std::size_t>(z0), to = static_cast<std::size_t>(z1);
       const std::tuple key{from, primitive_to_string(segs[i].primitive, dof), to};
@@ -234,7 +263,7 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
         squares[key] += q.cwiseAbs2();
       }
       ++e.count;
-      if (opens) ++e.openings;
+      if (opens[i]) ++e.openings;
       const auto a = static_cast<Eigen::Index>(index[segs[i].primitive]);
       const auto b = static_cast<Eigen::Index>(index[segs[i + 1].primitive]);
       p.transition_counts[static_cast<std::size_t>(z1)](a, b) += 1.0;
@@ -242,22 +271,7 @@ void fill_transitions(InstructionPolicy& p, std::span<const SegmentedDemo> demos
     }
   }
   for (auto& [key, e] : edges) {
-    const auto n = static_cast<double>(e.count);
-    e.duration_mean /= n;
-    e.arrival_offset /= n;
-    if (no_joints.contains(key)) {
-      e.arrival_joints.resize(0);
-    } else {
-      // The sample standard deviation (n - 1); 0 for a single segment.
-      const Eigen::VectorXd sum = e.arrival_joints;
-      e.arrival_joints /= n;
-      e.arrival_joints_sd = Eigen::VectorXd::Zero(sum.size());
-      if (e.count >= 2) {
-        e.arrival_joints_sd = ((squares[key] - sum.cwiseProduct(e.arrival_joints)) / (n - 1.0))
-                                  .cwiseMax(0.0)
-                                  .cwiseSqrt();
-      }
-    }
+    finish_edge(e, no_joints.contains(key) ? nullptr : &squares[key]);
     p.edges.push_back(e);
   }
 }

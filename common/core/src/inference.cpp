@@ -129,6 +129,7 @@ Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
   for (std::size_t k = policy.subgoal_count(); k-- > 0;) {
     edge_begin_[k] = std::min(edge_begin_[k], edge_begin_[k + 1]);
   }
+  subgoal_pi_ = policy.subgoal_transitions();
   // Per subgoal, the experts' time in holds and moves that stay there, per move that leaves it.
   stay_budget_.assign(policy.subgoal_count(), 0.0);
   std::vector<double> departures(policy.subgoal_count(), 0.0);
@@ -290,7 +291,7 @@ void Instructor::candidates_at(std::size_t from, PrimitiveCode prev, const Eigen
   const Eigen::VectorXd probs = next_probabilities(from, prev);
   // Without evidence for the previous primitive here, Pi says where the experts went next.
   const bool by_subgoal = !has_data(from, prev);
-  const Eigen::MatrixXd pi = by_subgoal ? policy_.subgoal_transitions() : Eigen::MatrixXd();
+  const Eigen::MatrixXd& pi = subgoal_pi_;
   const Pose pose = robot_.forward_kinematics(q);
   // Holds and moves inside the subgoal describe what experts do there: only while the machine
   // is there too.
@@ -505,7 +506,7 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
     }
     // Nothing the experts did here helps from this state: close the distance to the subgoals
     // that Pi says follow this one, most likely first.
-    const Eigen::MatrixXd pi = policy_.subgoal_transitions();
+    const Eigen::MatrixXd& pi = subgoal_pi_;
     std::vector<std::size_t> order;
     for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
       if (k != from) order.push_back(k);
@@ -761,6 +762,10 @@ void Instructor::note_response() {
 // as the prior (Pi's initial distribution, add-one smoothed), as in an HMM's first state. The
 // pose alone cannot tell a loaded bucket lifting off the pile from an empty one at rest there;
 // the experts' episodes all begin empty, so where they began weighs in.
+double Instructor::log_likelihood(std::size_t k, const Pose& pose) const {
+  return log_norm_[k] - 0.5 * mahalanobis2(k, pose);
+}
+
 std::size_t Instructor::start_subgoal(const Pose& pose, int most_likely) const {
   const Eigen::VectorXd& starts = policy_.subgoal_start_counts;
   if (starts.size() != static_cast<Eigen::Index>(policy_.subgoal_count()) || starts.sum() <= 0.0) {
@@ -771,7 +776,7 @@ std::size_t Instructor::start_subgoal(const Pose& pose, int most_likely) const {
   double best_lp = -std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
     const double prior = (starts[static_cast<Eigen::Index>(k)] + 1.0) / total;
-    const double lp = std::log(prior) + log_norm_[k] - 0.5 * mahalanobis2(k, pose);
+    const double lp = std::log(prior) + log_likelihood(k, pose);
     if (lp > best_lp) {
       best_lp = lp;
       best = k;
@@ -792,9 +797,7 @@ std::size_t Instructor::opening_subgoal(const Pose& pose, const Eigen::VectorXd&
   std::vector<std::pair<double, std::size_t>> order;  // (-log posterior, subgoal)
   for (std::size_t k = 0; k < policy_.subgoal_count(); ++k) {
     const double n = starts[static_cast<Eigen::Index>(k)];
-    if (n > 0.0) {
-      order.emplace_back(-(std::log(n) + log_norm_[k] - 0.5 * mahalanobis2(k, pose)), k);
-    }
+    if (n > 0.0) order.emplace_back(-(std::log(n) + log_likelihood(k, pose)), k);
   }
   std::sort(order.begin(), order.end());
   std::vector<Candidate> cands;

@@ -187,6 +187,8 @@ class Instructor {
   bool debounce(double time);
   void note_response();
   std::pair<int, int> update_subgoal(const Pose& pose);  // previous subgoal, most likely
+  /// Log-likelihood of the pose under subgoal k's Gaussian.
+  double log_likelihood(std::size_t k, const Pose& pose) const;
   std::size_t start_subgoal(const Pose& pose, int most_likely) const;
   std::size_t opening_subgoal(const Pose& pose, const Eigen::VectorXd& q, int most_likely) const;
   void judge_erroneous(bool had_instruction);
@@ -200,6 +202,7 @@ class Instructor {
   const ControlPattern* pattern_;
   MotionClassifier classifier_;
   std::vector<Eigen::MatrixXd> pi_;   // smoothed pi(k), cached
+  Eigen::MatrixXd subgoal_pi_;        // Pi, cached
   std::vector<Eigen::Matrix4d> inverse_cov_;
   std::vector<double> log_norm_;
   std::vector<Eigen::VectorXd> velocity_;  // [rad/s] per primitive: theta's mean with its signs

@@ -384,46 +384,51 @@ TEST(Instructor, ConfidenceIsTheShareOfTheInstructionShown) {
 
 // An operator who switches to the instruction on screen is never flagged, even on a sample on
 // which the plan moves on: the erroneous-action rule judges the operator's new primitive
-// against the instruction in force before that sample's re-planning. The operator here is
-// erratic: each stretch of 3..10 samples it either does what the screen showed or one of the
-// experts' primitives at random (0.4 rad/s per moving joint).
+// against the instruction in force before that sample's re-planning. The operators here are
+// erratic (three random seeds): each stretch of 3..10 samples one either does what the screen
+// showed or one of the experts' primitives at random (0.4 rad/s per moving joint).
 TEST(Instructor, FollowingTheInstructionIsNeverErroneous) {
   const RobotModel robot = test::planar_robot(2);
   const InstructionPolicy p = sweep_policy(robot);
   const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
-  Instructor ins(p, robot, "iso");
-  ins.reset(objects);
-  std::mt19937_64 rng(17);
   const double dt = 1.0 / robot.sample_rate;
-  Eigen::Vector2d q(0.0, 0.0), v(0.0, 0.0);
-  PrimitiveCode doing = stationary_primitive(2);
-  int left = 0;
-  std::vector<Instruction> log;
-  for (int i = 0; i < 6000; ++i) {
-    log.push_back(ins.step(i * dt, q.data(), v.data()));
-    if (left-- <= 0) {
-      left = 3 + static_cast<int>(rng() % 8);
-      doing = rng() % 2 ? log.back().instructed
-                        : p.primitives[rng() % p.primitive_count()].code;
-    }
-    for (Eigen::Index j = 0; j < 2; ++j) {
-      const Motion m = primitive_motion(doing, static_cast<std::size_t>(j));
-      v[j] = m == Motion::kPositive ? 0.4 : m == Motion::kNegative ? -0.4 : 0.0;
-      const JointSpec& s = robot.joints[static_cast<std::size_t>(j)];
-      const double next = std::clamp(q[j] + v[j] * dt, s.min_position, s.max_position);
-      v[j] = (next - q[j]) / dt;
-      q[j] = next;
-    }
-  }
   int flagged = 0, moved_on = 0;
-  for (std::size_t i = 1; i < log.size(); ++i) {
-    flagged += log[i].erroneous;
-    if (log[i].current == log[i - 1].current || log[i].current != log[i - 1].instructed) continue;
-    EXPECT_FALSE(log[i].erroneous) << "sample " << i << ": switched to the instruction shown";
-    moved_on += log[i].instructed != log[i - 1].instructed;
+  for (const std::uint64_t seed : {17u, 18u, 19u}) {  // three erratic operators
+    Instructor ins(p, robot, "iso");
+    ins.reset(objects);
+    std::mt19937_64 rng(seed);
+    Eigen::Vector2d q(0.0, 0.0), v(0.0, 0.0);
+    PrimitiveCode doing = stationary_primitive(2);
+    int left = 0;
+    std::vector<Instruction> log;
+    for (int i = 0; i < 6000; ++i) {
+      log.push_back(ins.step(i * dt, q.data(), v.data()));
+      if (left-- <= 0) {
+        left = 3 + static_cast<int>(rng() % 8);
+        doing = rng() % 2 ? log.back().instructed
+                          : p.primitives[rng() % p.primitive_count()].code;
+      }
+      for (Eigen::Index j = 0; j < 2; ++j) {
+        const Motion m = primitive_motion(doing, static_cast<std::size_t>(j));
+        v[j] = m == Motion::kPositive ? 0.4 : m == Motion::kNegative ? -0.4 : 0.0;
+        const JointSpec& s = robot.joints[static_cast<std::size_t>(j)];
+        const double next = std::clamp(q[j] + v[j] * dt, s.min_position, s.max_position);
+        v[j] = (next - q[j]) / dt;
+        q[j] = next;
+      }
+    }
+    for (std::size_t i = 1; i < log.size(); ++i) {
+      flagged += log[i].erroneous;
+      if (log[i].current == log[i - 1].current || log[i].current != log[i - 1].instructed) {
+        continue;
+      }
+      EXPECT_FALSE(log[i].erroneous)
+          << "operator " << seed << ", sample " << i << ": switched to the instruction shown";
+      moved_on += log[i].instructed != log[i - 1].instructed;
+    }
   }
-  EXPECT_GT(flagged, 0) << "the erratic operator was never flagged: the check is vacuous";
-  EXPECT_GT(moved_on, 0) << "the plan never moved on as the operator switched to it";
+  EXPECT_GT(flagged, 0) << "the erratic operators were never flagged: the check is vacuous";
+  EXPECT_GT(moved_on, 0) << "the plan never moved on as an operator switched to it";
 }
 
 }  // namespace
@@ -477,6 +482,9 @@ TEST(Instructor, ATimedMoveThatLeavesItsSubgoalIsReplanned) {
   inside.count = 100;  // the experts' "12" at a stays inside a a hundred times more often
   inside.duration_mean = inside.duration_max = 3.0;
   inside.arrival_offset.setZero();
+  // No angle the experts end it at (the copy's joint arrivals are those of the swing to b).
+  inside.arrival_joints.resize(0);
+  inside.arrival_joints_sd.resize(0);
   p.edges.push_back(inside);
   sort_edges(p);
   const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
@@ -597,6 +605,54 @@ TEST(Instructor, AJointTheExpertsStopAtOneAngleCarriesTheMoveThere) {
   const FollowerRun plain = follow(without_joint_arrivals(loose), robot, objects,
                                    Eigen::Vector2d(0.0, 0.0), 60, 1);
   EXPECT_NEAR(furthest_swing(tight_pose), furthest_swing(plain), 1e-9);
+}
+
+// A move the experts make without leaving a subgoal is timed (it lasts their mean duration),
+// but where they all ended it at one angle, that angle carries it: the sweep's experts raise
+// joint 1 at a for 0.6 s at 0.4 rad/s (0.24 rad). Say they raised it to 0.45 rad (±0.01) and
+// a's subgoal is loose (0.1 m, 0.1 rad): the raise goes on past 0.6 s to 0.44 rad (0.45 less
+// one sd), where the timed move alone stops near 0.24 rad. (The backhoe's curl that retains the
+// load is such a move: timed, it ended short of the retaining angle and the load spilled.)
+TEST(Instructor, AMoveInsideASubgoalGoesOnToTheAngleTheExpertsEndedItAt) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const std::size_t a = swing_to_b(p).from;
+  p.subgoals[a].covariance = Eigen::Matrix4d::Identity() * 0.01;
+  SubgoalEdge& raise = edge_of(p, a, "21");
+  ASSERT_EQ(raise.to, a) << "the raise at a stays inside a";
+  ASSERT_GE(raise.count, 5u);
+  EXPECT_NEAR(raise.duration_mean, 0.6, 0.05);
+  raise.arrival_joints[1] = 0.45;
+  raise.arrival_joints_sd[1] = 0.01;
+  raise.duration_max = 1.5;
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  // The highest joint 1 reached while the raise at a was instructed, and the instruction's
+  // "how much further" on the way.
+  const auto highest_raise = [&](const FollowerRun& run, bool expect_to_go) {
+    double m = -1e9;
+    bool told = false;
+    for (std::size_t i = 0; i < run.q.size(); ++i) {
+      const Instruction& ins = run.log[i];
+      if (ins.instructed != code("21") || ins.target.subgoal != static_cast<int>(a)) continue;
+      m = std::max(m, run.q[i][1]);
+      if (ins.target.joint_to_go.size() == 2 && run.q[i][1] > 0.3) {
+        EXPECT_NEAR(ins.target.joint_to_go[1], 0.44 - run.q[i][1], 1e-9);
+        told = true;
+      }
+    }
+    EXPECT_EQ(told, expect_to_go) << "joint_to_go shown on the way past the mean duration";
+    return m;
+  };
+  const FollowerRun timed = follow(without_joint_arrivals(p), robot, objects,
+                                   Eigen::Vector2d(0.0, 0.0), 300, 1);
+  const FollowerRun to_angle = follow(p, robot, objects, Eigen::Vector2d(0.0, 0.0), 300, 1);
+  EXPECT_NEAR(highest_raise(timed, false), 0.24, 0.03) << "the timed raise lasts 0.6 s";
+  const double reached = highest_raise(to_angle, true);
+  // Its end is announced a reaction time early (the measured one, about 0.13 s here, at
+  // 0.4 rad/s): 0.05 rad short.
+  EXPECT_GT(reached, 0.44 - 0.07) << "the raise goes on to where the experts ended it";
+  EXPECT_LT(reached, 0.44 + 0.02) << "and ends there";
+  EXPECT_GE(sweeps(to_angle), 1) << "then the plan goes on";
 }
 
 // The experts wiggle joint 1 at a (timed "21" and "23" moves that stay inside a) before they

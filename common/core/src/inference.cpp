@@ -354,6 +354,13 @@ bool Instructor::executable(const SubgoalEdge& edge, const Eigen::VectorXd& q, c
     c.duration = edge.duration_mean;
     c.target = static_cast<int>(from);
     c.point = policy_.subgoals[from].mean;
+    if (!hold) {
+      // A joint the experts consistently end this move at carries the move there, however long
+      // it takes (up to their longest): the backhoe's curl that retains the load is a move
+      // inside the subgoal where the bucket fills.
+      c.joint_goal = joint_goals(edge, i, q);
+      c.joint_deadline = edge.duration_max;
+    }
     return true;
   }
   if (only_target >= 0 && edge.to != static_cast<std::size_t>(only_target)) return false;
@@ -707,7 +714,7 @@ const Instruction& Instructor::step(double time, const double* position, const d
     plan_from(opening_from_, current_, PlanEvent::kStart, q);
     started_ = true;
   } else if (out_.target.timed) {
-    advance_timed(time, q, pose);
+    advance_timed(time, q, v, pose);
   } else {
     advance_toward_target(time, q, v, pose);
   }
@@ -866,12 +873,15 @@ void Instructor::judge_erroneous(bool had_instruction) {
 
 // A timed move ends when its time is up, when it is blocked by a joint limit, or when the
 // machine leaves the subgoal it started from.
-void Instructor::advance_timed(double time, const Eigen::VectorXd& q, const Pose& pose) {
+void Instructor::advance_timed(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                               const Pose& pose) {
   const GuidanceParams& g = policy_.params.guidance;
+  const bool is_blocked =
+      out_.instructed != still_ && blocked(*policy_.primitive_index(out_.instructed), q);
+  if (!is_blocked && joint_goal_pending(q, v)) return;
   if (time >= until_ - 1e-9) {
     plan_from(from_, out_.instructed, PlanEvent::kTimeUp, q);
-  } else if (out_.instructed != still_ &&
-             blocked(*policy_.primitive_index(out_.instructed), q)) {
+  } else if (is_blocked) {
     plan_from(from_, out_.instructed, PlanEvent::kBlocked, q);
   } else if (out_.instructed != still_ && mahalanobis2(from_, pose) > g.stay_mahalanobis2) {
     plan_from(from_, out_.instructed, PlanEvent::kLeft, q);

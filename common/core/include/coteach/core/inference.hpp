@@ -192,7 +192,8 @@ class Instructor {
   std::size_t start_subgoal(const Pose& pose, int most_likely) const;
   std::size_t opening_subgoal(const Pose& pose, const Eigen::VectorXd& q, int most_likely) const;
   void judge_erroneous(bool had_instruction);
-  void advance_timed(double time, const Eigen::VectorXd& q, const Pose& pose);
+  void advance_timed(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                     const Pose& pose);
   void advance_toward_target(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                              const Pose& pose);
   void adopt_operator_move(const Eigen::VectorXd& q);

@@ -693,6 +693,63 @@ TEST(Instructor, TimedMovesFillAStayOnlyAsLongAsTheExpertsStayed) {
   }
 }
 
+// The stay budget counts a stay at one subgoal: an operator's own move at another subgoal starts
+// a stay there. At a, the plan fills the stay with the experts' wiggles (0.6 s "21" then "23":
+// a's whole budget, 1.2 s) and then instructs the swing to b. On the second swing (the first
+// one comes from the start, with no stay at a before it) this operator stops short of b, inside
+// b's stay radius, and wiggles as the experts do on arriving at b: the plan follows (adopted),
+// since a stay at b has used none of b's time yet.
+TEST(Instructor, AnOperatorsOwnMoveAtTheNextSubgoalStartsAStayThere) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const std::size_t a = swing_to_b(p).from;
+  const std::size_t b = swing_to_b(p).to;
+  constexpr double kVar = 0.0025;  // b's subgoal: 0.05 m, 0.05 rad
+  p.subgoals[b].covariance = Eigen::Matrix4d::Identity() * kVar;
+  for (SubgoalEdge& e : p.edges) {
+    if (e.from == a && e.to == b) e.arrival_offset.setZero();  // "until" is b's mean
+    // The experts' wiggles at b are quicker: b's budget (0.6 s) is less than the 1.2 s the
+    // plan's stay at a has used by the time it sends the operator to b.
+    if (e.from == b && e.to == b) e.duration_mean = 0.3;
+  }
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  Instructor ins(p, robot, "iso");
+  ins.reset(objects);
+  const double dt = 1.0 / robot.sample_rate;
+  Eigen::Vector2d q(0.0, 0.0), v(0.0, 0.0);
+  std::vector<double> sticks(ins.pattern().axes.size(), 0.0);
+  int swings_to_b = 0, wiggle = -1;  // samples of the operator's own wiggle done, once begun
+  bool adopted = false;
+  for (int i = 0; i < 1500 && !adopted && wiggle < 30; ++i) {
+    const Instruction& out = ins.step(i * dt, q.data(), v.data());
+    const bool toward_b = out.instructed == code("12") && out.target.subgoal == static_cast<int>(b);
+    if (out.changed && toward_b) ++swings_to_b;
+    const double m2 = out.target.offset.squaredNorm() / kVar;
+    if (wiggle < 0 && swings_to_b == 2 && toward_b && m2 < 9.0) {
+      EXPECT_GT(m2, 3.36) << "stopped short of b's arrival";
+      wiggle = 0;
+    }
+    if (wiggle >= 0) {
+      adopted = out.event == PlanEvent::kAdopted && out.instructed == code("21") &&
+                out.target.subgoal == static_cast<int>(b) && out.target.timed;
+      v << 0.0, 0.4;  // the operator's own wiggle at b
+      ++wiggle;
+    } else {
+      v.setZero();
+      const ControlPattern& pattern = ins.pattern();
+      for (std::size_t k = 0; k < pattern.axes.size(); ++k) {
+        const StickAxis& ax = pattern.axes[k];
+        v[static_cast<Eigen::Index>(ax.joint)] +=
+            ax.sign * sticks[k] * robot.joints[ax.joint].max_velocity;
+      }
+      sticks = out.joystick;  // acted on one sample late
+    }
+    q += v * dt;
+  }
+  ASSERT_GE(wiggle, 0) << "the second swing to b never came within b's stay radius";
+  EXPECT_TRUE(adopted) << "the operator's wiggle at b was not followed";
+}
+
 // b' is a second subgoal where b is (the experts pause there before swinging back: the
 // hold's states made their own cluster). From b the experts went on to b', and the machine is
 // already inside it: b' counts as reached, and what the experts do there follows (the 1 s hold,

@@ -946,13 +946,18 @@ void Instructor::adopt_operator_move(const Eigen::VectorXd& q) {
   if (c && !excluded(current_) &&
       next_probabilities(here, previous_)[static_cast<Eigen::Index>(*c)] >=
           policy_.params.error_probability) {
+    // At another subgoal than the plan's, the operator's move begins a stay there: the time
+    // the plan's stay has used does not count against it.
+    const double stay_before = stay_time_;
+    if (here != from_) stay_time_ = 0.0;
     std::vector<Candidate> cands;
     candidates_at(here, previous_, q, -1, cands, true);
     const auto own = std::find_if(cands.begin(), cands.end(), [&](const Candidate& x) {
       return x.primitive == current_;
     });
-    if (own != cands.end()) {
-      if (here != from_) stay_time_ = 0.0;
+    if (own == cands.end()) {
+      stay_time_ = stay_before;
+    } else {
       opening_ = false;
       from_ = here;
       out_.from_object = policy_.subgoals[here].object;

@@ -807,6 +807,34 @@ TEST(Instructor, AlreadyInsideTheSubgoalTheExpertsWentToNextItCountsAsReached) {
   EXPECT_EQ(run.log[end].target.subgoal, static_cast<int>(a));
 }
 
+// The experts open with the swing to b and, at b, raise joint 1 ("21"). Here the episode
+// starts with joint 1 raised 0.5 rad: the opening swing alone cannot reach b, and a correction
+// ("23", joint 1 down: a_CL) brings the machine there. The experts never arrived at b with "23"
+// (in this policy), so what they do after it says nothing; the plan goes on as the experts' own
+// opening did at b (their "21"), not as if the episode were already on its way back (Pi's most
+// likely next subgoal, a: the swing back).
+TEST(Instructor, AnOpeningThatNeededACorrectionGoesOnAsTheExpertsOpeningsDid) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const std::size_t b = swing_to_b(p).to;
+  const auto i23 = static_cast<Eigen::Index>(*p.primitive_index(code("23")));
+  p.transition_counts[b].row(i23).setZero();  // no expert arrived at b with "23"
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const FollowerRun run = follow(p, robot, objects, Eigen::Vector2d(0.45, 0.5), 200, 1);
+  std::vector<const Instruction*> seq;  // the instruction at the start and at every change
+  for (const Instruction& i : run.log) {
+    if (seq.empty() || i.changed) seq.push_back(&i);
+  }
+  ASSERT_GE(seq.size(), 3u);
+  EXPECT_EQ(seq[0]->instructed, code("12")) << "the experts' opening";
+  EXPECT_EQ(seq[1]->instructed, code("23")) << "the correction that brings the machine to b";
+  EXPECT_EQ(seq[1]->event, PlanEvent::kNoProgress);
+  EXPECT_EQ(seq[1]->target.subgoal, static_cast<int>(b));
+  EXPECT_EQ(seq[2]->event, PlanEvent::kArrived);
+  EXPECT_EQ(seq[2]->instructed, code("21")) << "what the experts did at b after their opening";
+  EXPECT_EQ(seq[2]->target.subgoal, static_cast<int>(b));
+}
+
 // An episode opens the way the experts opened theirs (SubgoalEdge::openings): here they began
 // at a with the wiggle before the first swing, which the general rule at a never instructs
 // first (by Pi, a leads to b: the swing). Later visits to a follow the general rule.

@@ -441,6 +441,7 @@ bool Instructor::closed_loop(int target, const ObjectState& point, const Eigen::
       out.weight = 1.0;
       out.timed = false;
       out.point = point;
+      out.corrective = true;
       found = true;
     }
   }
@@ -455,6 +456,7 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
     awaiting_response_ = true;
   }
   out_.instructed = c.primitive;
+  if (!c.corrective) expert_move_ = c.primitive;
   out_.event = why;
   out_.ranked.clear();
   double total = 0.0;
@@ -571,7 +573,18 @@ void Instructor::replan_toward_target(PlanEvent why, const Eigen::VectorXd& q) {
   }
   // Nothing brings the machine closer: this is as near as it gets, so the target counts as
   // reached and the plan moves on.
-  plan_from(static_cast<std::size_t>(target), out_.instructed, PlanEvent::kArrived, q);
+  plan_from(static_cast<std::size_t>(target), arrived_with(), PlanEvent::kArrived, q);
+}
+
+PrimitiveCode Instructor::arrived_with() const {
+  // Until the opening is done, a correction that brought the machine to the opening move's
+  // target, where no expert ever arrived with it, stands for that move: what the experts did
+  // after their openings carries on (on the backhoe the first dig, where the Pi fallback sent
+  // the bucket from the heap straight to the curl and it filled nothing).
+  const auto target = static_cast<std::size_t>(out_.target.subgoal);
+  const bool corrected = expert_move_ != 0 && expert_move_ != out_.instructed;
+  if (opening_ && corrected && !has_data(target, out_.instructed)) return expert_move_;
+  return out_.instructed;
 }
 
 void Instructor::fill_next() {
@@ -921,13 +934,13 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
   }
   if (!had_goals && ahead.best_time <= lead() && ahead.best_m2 <= arrive) {
     // Plan from where the operator will be when they act on the next instruction.
-    plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, ahead.best_time));
+    plan_from(target, arrived_with(), PlanEvent::kArrived, advance(q, v, ahead.best_time));
   } else if (had_goals && (ahead.best_time <= lead() || instruction_done) &&
              mahalanobis2(target, point_, robot_.forward_kinematics(advance(q, v, lead()))) <=
                  g.stay_mahalanobis2) {
-    plan_from(target, out_.instructed, PlanEvent::kArrived, advance(q, v, lead()));
+    plan_from(target, arrived_with(), PlanEvent::kArrived, advance(q, v, lead()));
   } else if (instruction_done && m2 <= arrive) {
-    plan_from(target, out_.instructed, PlanEvent::kArrived, q);
+    plan_from(target, arrived_with(), PlanEvent::kArrived, q);
   } else if (is_blocked) {
     replan_toward_target(PlanEvent::kBlocked, q);
   } else if (instruction_done) {

@@ -123,6 +123,7 @@ class Instructor {
     /// edge of the experts' consistent arrivals on this edge), NaN where none; empty: none.
     Eigen::VectorXd joint_goal;
     double joint_deadline = 0.0;  ///< [s] after the start, the goals no longer hold the move
+    bool corrective = false;      ///< a_CL toward the target, not one of the experts' moves
   };
 
   /// Pose in subgoal k's object frame minus `point` (pitch wrapped).
@@ -180,6 +181,9 @@ class Instructor {
                 const Eigen::VectorXd& q);
   void plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why, const Eigen::VectorXd& q);
   void replan_toward_target(PlanEvent why, const Eigen::VectorXd& q);
+  /// The primitive the plan arrives with: the instructed one, or, during the opening, where
+  /// the experts' data at the target says nothing about a correction, the move it corrected.
+  PrimitiveCode arrived_with() const;
   void fill_next();
   void fill_forecast();
   void fill_outputs(const Eigen::VectorXd& q, const Pose& pose);
@@ -243,6 +247,7 @@ class Instructor {
   double joint_until_ = 0.0;          // [s] when they stop holding it
   PrimitiveCode replaced_ = 0;        // the instruction before the current one
   double replaced_at_ = -1e300;       // [s] when it was replaced
+  PrimitiveCode expert_move_ = 0;  // the last expert move instructed (not a correction)
   bool adopted_checked_ = false;      // the current operator primitive was considered for adoption
   // The operator's reaction: time from an instruction change until their motion shows it.
   double reaction_ = 0.0;             // [s] running estimate

@@ -8,6 +8,7 @@
 #include <deque>
 #include <numbers>
 #include <random>
+#include <tuple>
 
 #include "core_fixtures.hpp"
 #include "coteach/core/inference.hpp"
@@ -833,6 +834,49 @@ TEST(Instructor, AnOpeningThatNeededACorrectionGoesOnAsTheExpertsOpeningsDid) {
   EXPECT_EQ(seq[2]->event, PlanEvent::kArrived);
   EXPECT_EQ(seq[2]->instructed, code("21")) << "what the experts did at b after their opening";
   EXPECT_EQ(seq[2]->target.subgoal, static_cast<int>(b));
+}
+
+// Rehearsal and the study reuse one Instructor over many placements, calling reset() between
+// them: an episode after a reset is planned exactly as by a fresh Instructor, whatever the
+// episode before it left behind (here one cut off 1.6 s after its start, after a correction,
+// with visits, a stay and a measured reaction time of its own).
+TEST(Instructor, AnEpisodeAfterAResetIsPlannedAsByAFreshInstructor) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = sweep_policy(robot);
+  const std::vector<TaskObject> objects = test::sweep_demo(robot, 1).objects;
+  const double dt = 1.0 / robot.sample_rate;
+  // Follows the screen one sample late from q0 for n samples: the instructions given.
+  const auto episode = [&](Instructor& ins, Eigen::Vector2d q, int n) {
+    ins.reset(objects);
+    std::vector<std::tuple<PrimitiveCode, PlanEvent, int, double, std::vector<double>>> log;
+    Eigen::Vector2d v(0.0, 0.0);
+    std::vector<double> sticks(ins.pattern().axes.size(), 0.0);
+    for (int i = 0; i < n; ++i) {
+      const Instruction& out = ins.step(i * dt, q.data(), v.data());
+      log.emplace_back(out.instructed, out.event, out.target.subgoal, out.target.distance,
+                       out.joystick);
+      v.setZero();
+      for (std::size_t k = 0; k < sticks.size(); ++k) {
+        const StickAxis& ax = ins.pattern().axes[k];
+        v[static_cast<Eigen::Index>(ax.joint)] +=
+            ax.sign * sticks[k] * robot.joints[ax.joint].max_velocity;
+      }
+      sticks = out.joystick;
+      q += v * dt;
+    }
+    return log;
+  };
+  Instructor reused(p, robot, "iso");
+  const auto cut_off = episode(reused, Eigen::Vector2d(0.45, 0.5), 40);
+  ASSERT_NE(std::get<0>(cut_off.back()), std::get<0>(cut_off.front()))
+      << "the first episode ends after the plan changed its instruction";
+  Instructor fresh(p, robot, "iso");
+  const auto expected = episode(fresh, Eigen::Vector2d(0.0, 0.0), 600);
+  const auto got = episode(reused, Eigen::Vector2d(0.0, 0.0), 600);
+  ASSERT_EQ(got.size(), expected.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    ASSERT_EQ(got[i], expected[i]) << "sample " << i << " differs from a fresh Instructor's";
+  }
 }
 
 // An episode opens the way the experts opened theirs (SubgoalEdge::openings): here they began

@@ -168,6 +168,7 @@ void Instructor::reset(std::span<const TaskObject> objects) {
   opening_ = false;
   opening_from_ = 0;
   plan_prev_ = 0;
+  expert_move_ = 0;
   replaced_ = 0;
   replaced_at_ = -std::numeric_limits<double>::infinity();
   adopted_checked_ = true;
@@ -885,7 +886,8 @@ void Instructor::judge_erroneous(bool had_instruction) {
 }
 
 // A timed move ends when its time is up, when it is blocked by a joint limit, or when the
-// machine leaves the subgoal it started from.
+// machine leaves the subgoal it started from; while a joint goal of the move is short (and not
+// blocked), neither its time nor leaving ends it.
 void Instructor::advance_timed(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                                const Pose& pose) {
   const GuidanceParams& g = policy_.params.guidance;

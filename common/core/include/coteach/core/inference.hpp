@@ -247,7 +247,7 @@ class Instructor {
   double joint_until_ = 0.0;          // [s] when they stop holding it
   PrimitiveCode replaced_ = 0;        // the instruction before the current one
   double replaced_at_ = -1e300;       // [s] when it was replaced
-  PrimitiveCode expert_move_ = 0;  // the last expert move instructed (not a correction)
+  PrimitiveCode expert_move_ = 0;     // the last expert move instructed (not a correction)
   bool adopted_checked_ = false;      // the current operator primitive was considered for adoption
   // The operator's reaction: time from an instruction change until their motion shows it.
   double reaction_ = 0.0;             // [s] running estimate

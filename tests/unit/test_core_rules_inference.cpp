@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "core_fixtures.hpp"
 #include "coteach/core/evaluation.hpp"
@@ -722,6 +723,84 @@ TEST(InferenceRules, ALoopTheExpertsLeaveIsLeft) {
   }
   EXPECT_TRUE(went_to_c) << "still going round A-B after 10 s";
   EXPECT_EQ(arrivals_at_b, 2);
+}
+
+// How much (section 4.7): a move's joint speeds are aimed at its target within the experts'
+// spread. One primitive 11, theta N((0.5, 0.5), 0.3^2 each) [rad/s]; from S0 at q = 0 the
+// experts' edge 11 leads to T at q = (0.5, 0.2): at theta's mean the tool passes it on the
+// diagonal q0 = q1, about 0.2 rad of joint motion (several cm, many sd) off, and never arrives;
+// at (0.5, 0.2) rad/s, inside the spread, it would go through T after 1 s.
+InstructionPolicy aimed_policy(const RobotModel& robot) {
+  InstructionPolicy p = empty_policy(robot);
+  PrimitiveInfo both = primitive("11", 0.5, 0.5);
+  both.velocity_variance = Eigen::Vector2d(0.09, 0.09);
+  p.primitives = {both};
+  const TaskObject& o = objects()[0];
+  p.subgoals = {subgoal_at(robot, o, Eigen::Vector2d(0, 0)),
+                subgoal_at(robot, o, Eigen::Vector2d(0.5, 0.2))};
+  p.subgoal_counts = Eigen::MatrixXd::Zero(2, 2);
+  p.subgoal_counts(0, 1) = 1;
+  p.subgoal_start_counts = Eigen::VectorXd::Zero(2);
+  p.transition_counts.assign(2, Eigen::MatrixXd::Zero(1, 1));
+  p.global_counts = Eigen::MatrixXd::Zero(1, 1);
+  p.edges = {edge(0, "11", 1)};
+  return p;
+}
+
+// Closest squared Mahalanobis distance to subgoal k of the motion q = v t, 0 <= t <= 3 s.
+double closest_m2(const RobotModel& robot, const Subgoal& g, const Eigen::Vector2d& v) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i <= 300; ++i) {
+    const Eigen::VectorXd q = Eigen::Vector2d(v * (0.01 * i));
+    const ObjectState d =
+        to_object_frame(robot.forward_kinematics(q), objects()[0].position) - g.mean;
+    best = std::min(best, d.dot(g.covariance.inverse() * d));
+  }
+  return best;
+}
+
+TEST(InferenceRules, AMovesSpeedsAreAimedAtItsTargetWithinTheExpertsSpread) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = aimed_policy(robot);
+  const double arrive = p.params.guidance.arrive_mahalanobis2;
+  ASSERT_GT(closest_m2(robot, p.subgoals[1], Eigen::Vector2d(0.5, 0.5)), 5.0 * arrive)
+      << "theta's mean would reach T: nothing to aim";
+  Instructor ins(p, robot, "iso");
+  ins.reset(objects());
+  Eigen::Vector2d q = Eigen::Vector2d::Zero(), v = Eigen::Vector2d::Zero();
+  const Instruction first = ins.step(0.0, q.data(), v.data());
+  ASSERT_EQ(first.instructed, code("11"));
+  ASSERT_EQ(first.target.subgoal, 1);
+  const Eigen::Vector2d aimed = first.desired_velocity;
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_GE(aimed[j], 0.2 - 1e-9) << "joint " << j << " below the experts' spread";
+    EXPECT_LE(aimed[j], 0.8 + 1e-9) << "joint " << j << " above the experts' spread";
+    EXPECT_NEAR(first.joystick[j], aimed[j], 1e-12);  // max velocity 1 rad/s, sign +1
+  }
+  EXPECT_LE(closest_m2(robot, p.subgoals[1], aimed), arrive) << aimed.transpose();
+  // An operator who sets the sticks as shown, a sample late, is told of the arrival at T.
+  bool arrived = false;
+  for (int i = 1; i <= 60 && !arrived; ++i) {
+    v = ins.last().desired_velocity;
+    q += 0.04 * v;
+    const Instruction& out = ins.step(0.04 * i, q.data(), v.data());
+    arrived = out.event == PlanEvent::kArrived;
+    if (!arrived) {  // a re-plan on the way aims again from where the machine is, at T
+      ASSERT_EQ(out.instructed, code("11")) << "t = " << 0.04 * i;
+      ASSERT_EQ(out.target.subgoal, 1) << "t = " << 0.04 * i;
+    }
+  }
+  ASSERT_TRUE(arrived) << "the follower never arrived at T";
+  // Announced a reaction time (the 0.2 s prior) early: moving on at the sticks it came with,
+  // the tool enters T within it.
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i <= 6; ++i) {
+    const Eigen::VectorXd at = Eigen::Vector2d(q + 0.04 * i * v);
+    const ObjectState d =
+        to_object_frame(robot.forward_kinematics(at), objects()[0].position) - p.subgoals[1].mean;
+    nearest = std::min(nearest, d.dot(p.subgoals[1].covariance.inverse() * d));
+  }
+  EXPECT_LE(nearest, arrive);
 }
 
 }  // namespace

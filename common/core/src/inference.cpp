@@ -18,6 +18,9 @@ constexpr double kLookAhead = 3.0;
 // A move must bring the machine at least this much closer (squared Mahalanobis distance, as a
 // fraction) to count as leading to a target: smaller gains are noise, or a wait in disguise.
 constexpr double kMinGain = 0.2;
+// A speed off theta's mean is instructed only where it brings the motion's closest approach
+// to the target nearer by at least this much (squared Mahalanobis distance).
+constexpr double kAimGain = 0.01;
 // [s] Slowest response to an instruction that still counts as a reaction to it (human choice
 // reaction times with a hydraulic machine's lag stay well below this).
 constexpr double kMaxReaction = 1.0;
@@ -193,9 +196,9 @@ double Instructor::mahalanobis2(std::size_t k, const ObjectState& point, const P
   return d.dot(inverse_cov_[k] * d);
 }
 
-double Instructor::approach_rate(std::size_t k, const ObjectState& point, std::size_t i,
-                                 const Eigen::VectorXd& q) const {
-  const Eigen::VectorXd ahead = q + sample_period_ * velocity_[i];
+double Instructor::approach_rate(std::size_t k, const ObjectState& point,
+                                 const Eigen::VectorXd& v, const Eigen::VectorXd& q) const {
+  const Eigen::VectorXd ahead = q + sample_period_ * v;
   return (mahalanobis2(k, point, robot_.forward_kinematics(ahead)) -
           mahalanobis2(k, point, robot_.forward_kinematics(q))) /
          sample_period_;
@@ -238,6 +241,38 @@ Eigen::VectorXd Instructor::advance(const Eigen::VectorXd& q, const Eigen::Vecto
     out[j] = std::clamp(out[j], spec.min_position, spec.max_position);
   }
   return out;
+}
+
+Eigen::VectorXd Instructor::aimed(std::size_t i, std::size_t k, const ObjectState& point,
+                                  const Eigen::VectorXd& q) const {
+  Eigen::VectorXd v = velocity_[i];
+  const PrimitiveInfo& info = policy_.primitives[i];
+  if (info.velocity_variance.size() != v.size()) return v;
+  double best = reach(k, point, v, q, kLookAhead).best_m2;
+  // Coordinate search over the experts' spread of each moving joint's speed.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (Eigen::Index j = 0; j < v.size(); ++j) {
+      if (v[j] == 0.0) continue;
+      const JointSpec& spec = robot_.joints[static_cast<std::size_t>(j)];
+      const double sign = v[j] > 0.0 ? 1.0 : -1.0;
+      const double floor_speed =
+          policy_.params.segmentation.min_motion_fraction * spec.max_velocity;
+      const double mean = std::abs(info.velocity_mean[j]);
+      const double sd = std::sqrt(std::max(0.0, info.velocity_variance[j]));
+      for (const double f : {-1.0, -0.5, 0.5, 1.0}) {
+        Eigen::VectorXd trial = v;
+        trial[j] = sign * std::clamp(mean + f * sd, floor_speed,
+                                     std::max(floor_speed, spec.max_velocity));
+        if (trial[j] == v[j]) continue;
+        const double m2 = reach(k, point, trial, q, kLookAhead).best_m2;
+        if (m2 < best - kAimGain) {
+          best = m2;
+          v = trial;
+        }
+      }
+    }
+  }
+  return v;
 }
 
 bool Instructor::blocked(std::size_t i, const Eigen::VectorXd& q) const {
@@ -373,10 +408,17 @@ bool Instructor::executable(const SubgoalEdge& edge, const Eigen::VectorXd& q, c
   const ObjectState point = policy_.subgoals[edge.to].mean + edge.arrival_offset;
   const double m2 = mahalanobis2(edge.to, point, pose);
   if (m2 <= g.arrive_mahalanobis2) return false;  // already there
-  const Reach r = reach(edge.to, point, velocity_[i], q, kLookAhead);
   // A move shorter than the operator's reaction would be overshot, unless it is already
   // under way (the operator's own move being adopted).
-  if (!(r.best_m2 <= (1.0 - kMinGain) * m2) || (!under_way && r.best_time < lead())) return false;
+  const auto leads_there = [&](const Eigen::VectorXd& v) {
+    const Reach r = reach(edge.to, point, v, q, kLookAhead);
+    return r.best_m2 <= (1.0 - kMinGain) * m2 && (under_way || r.best_time >= lead());
+  };
+  // At the experts' mean speeds, or else at speeds within their spread aimed at the target.
+  if (!leads_there(velocity_[i])) {
+    c.aim = aimed(i, edge.to, point, q);
+    if (!leads_there(c.aim)) return false;
+  }
   c.target = static_cast<int>(edge.to);
   c.point = point;
   c.joint_goal = joint_goals(edge, i, q);
@@ -478,6 +520,17 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
   since_ = now_;
   if (c.timed) stay_time_ += c.duration;
   joint_goal_ = c.joint_goal;
+  // The speeds to instruct: theta's mean for a timed instruction, aimed at the target for a
+  // move toward one (a hold of a policy without a stationary primitive has none).
+  const auto i = policy_.primitive_index(c.primitive);
+  if (!i) {
+    aim_ = Eigen::VectorXd::Zero(q.size());
+  } else if (c.timed) {
+    aim_ = velocity_[*i];
+  } else {
+    aim_ = c.aim.size() == q.size() ? c.aim
+                                    : aimed(*i, static_cast<std::size_t>(c.target), c.point, q);
+  }
   joint_start_ = q;
   joint_until_ = now_ + c.joint_deadline + lead();
   start_distance_ = std::sqrt(
@@ -669,9 +722,9 @@ void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
   const auto idx = policy_.primitive_index(out_.instructed);
   double scale = 1.0;
   if (idx && !t.timed && distance > arrive) {
-    // Ramp down near the target: the predicted time of arrival at theta's speed, over the
+    // Ramp down near the target: the predicted time of arrival at the instructed speeds, over the
     // approach time, so that an operator who follows the bars slows down where experts do.
-    const double rate = approach_rate(k, point_, *idx, q);  // d(m2)/dt
+    const double rate = approach_rate(k, point_, aim_, q);  // d(m2)/dt
     if (rate < 0.0) {
       const double time_to_go = (distance - arrive) / (-rate / (2.0 * distance));
       const GuidanceParams& g = policy_.params.guidance;
@@ -681,7 +734,7 @@ void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
     }
   }
   if (idx) {
-    out_.desired_velocity = velocity_[*idx] * scale;
+    out_.desired_velocity = aim_ * scale;
     // Joints that the experts' next move there keeps moving the same way do not slow down:
     // the experts' segments end where the set of moving joints changes, not where every joint
     // stops.
@@ -689,8 +742,8 @@ void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
       const auto next = policy_.primitive_index(out_.next_ranked.front());
       if (next) {
         for (Eigen::Index j = 0; j < out_.desired_velocity.size(); ++j) {
-          if (velocity_[*idx][j] * velocity_[*next][j] > 0.0) {
-            out_.desired_velocity[j] = velocity_[*idx][j];
+          if (aim_[j] * velocity_[*next][j] > 0.0) {
+            out_.desired_velocity[j] = aim_[j];
           }
         }
       }
@@ -921,7 +974,7 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
   const double horizon = lead() + 2.0 * sample_period_;
   const Reach ahead = reach(target, point_, v, q, horizon);
   const bool instruction_done =
-      is_blocked || reach(target, point_, velocity_[idx], q, horizon).best_time <= lead();
+      is_blocked || reach(target, point_, aim_, q, horizon).best_time <= lead();
   // A joint the experts consistently carry further on this move holds the arrival: the pose
   // alone does not say how a joint that the subgoal's coordinates do not fix is set (a
   // retaining curl). Once met, the move ends where it no longer approaches, inside the stay

@@ -124,6 +124,9 @@ class Instructor {
     Eigen::VectorXd joint_goal;
     double joint_deadline = 0.0;  ///< [s] after the start, the goals no longer hold the move
     bool corrective = false;      ///< a_CL toward the target, not one of the experts' moves
+    /// [rad/s] Joint speeds aimed at the target (aimed()), where already worked out; empty:
+    /// worked out when instructed.
+    Eigen::VectorXd aim;
   };
 
   /// Pose in subgoal k's object frame minus `point` (pitch wrapped).
@@ -134,10 +137,10 @@ class Instructor {
   double mahalanobis2(std::size_t k, const Pose& pose) const {
     return mahalanobis2(k, policy_.subgoals[k].mean, pose);
   }
-  /// d/dt of the squared Mahalanobis distance to subgoal k when moving with primitive index i's
-  /// velocity from joint positions q [1/s].
+  /// d/dt of the squared Mahalanobis distance to subgoal k when moving with joint velocities v
+  /// [rad/s] from joint positions q [1/s].
   /// Toward `point` in k's frame (the target's), with k's covariance.
-  double approach_rate(std::size_t k, const ObjectState& point, std::size_t i,
+  double approach_rate(std::size_t k, const ObjectState& point, const Eigen::VectorXd& v,
                        const Eigen::VectorXd& q) const;
   /// Where moving on with joint velocities v [rad/s] from q leads, over the look-ahead horizon
   /// (joints stop at their limits): the closest approach to subgoal k and when it comes, and
@@ -151,6 +154,11 @@ class Instructor {
   Reach reach(std::size_t k, const ObjectState& point, const Eigen::VectorXd& v,
               const Eigen::VectorXd& q, double horizon) const;
   bool blocked(std::size_t i, const Eigen::VectorXd& q) const;
+  /// [rad/s] Primitive i's joint speeds aimed at the target: each moving joint's speed within
+  /// one standard deviation of theta's mean (never below the motion floor nor above the
+  /// joint's limit), chosen so that the motion's closest approach to the target is nearest.
+  Eigen::VectorXd aimed(std::size_t i, std::size_t k, const ObjectState& point,
+                        const Eigen::VectorXd& q) const;
   /// Joint positions after moving with v [rad/s] for dt [s], stopped at the limits.
   Eigen::VectorXd advance(const Eigen::VectorXd& q, const Eigen::VectorXd& v, double dt) const;
   /// Row of expert probabilities of the next primitive at subgoal k after primitive `prev`
@@ -243,6 +251,7 @@ class Instructor {
   double until_ = 0.0;                // [s] end of a timed instruction
   ObjectState point_ = ObjectState::Zero();  // where the instruction ends, in the target's frame
   Eigen::VectorXd joint_goal_;        // the instruction's joint goals (Candidate::joint_goal)
+  Eigen::VectorXd aim_;               // [rad/s] the instruction's joint speeds (aimed())
   Eigen::VectorXd joint_start_;       // [rad] joint positions when the instruction started
   double joint_until_ = 0.0;          // [s] when they stop holding it
   PrimitiveCode replaced_ = 0;        // the instruction before the current one

@@ -136,15 +136,16 @@ TEST_F(DdsSecurity, ParticipantOfAnotherSiteIsRefused) {
   Writer<msg::PolicyModelPubSubType> out(foreign, topics::kPolicyModel);
   // Its certificate fails validation before a handshake, which Fast DDS 2.9 does not report
   // to the listener: the refusal shows as never matching (an authorised pair matches in
-  // well under a second, AuthorisedTrainerDeliversThePolicy).
-  EXPECT_FALSE(out.wait_for_matched(1, 3s));
+  // well under a second on an idle machine, AuthorisedTrainerDeliversThePolicy; a loaded one
+  // has taken over 3 s, so both wait as long as every other matched pair in these tests).
+  EXPECT_FALSE(out.wait_for_matched(1, 10s));
   for (std::uint64_t i = 0; i < 20; ++i) out.write(model(999, "foreign policy"));
   EXPECT_FALSE(in.take(2s).has_value()) << "another site's policy was delivered";
   EXPECT_EQ(server.authorized_participants(), 0u);
   // Control: this site's trainer, started now, matches and delivers within the same window.
   Participant ours(secured(test::kDomainSecurity + 2, "trainer"), "trainer", Role::kTrainer);
   Writer<msg::PolicyModelPubSubType> good(ours, topics::kPolicyModel);
-  ASSERT_TRUE(good.wait_for_matched(1, 3s));
+  ASSERT_TRUE(good.wait_for_matched(1, 10s));
   ASSERT_EQ(good.write(model(1, "site policy")), ReturnCode_t::RETCODE_OK);
   const auto got = in.take(5s);
   ASSERT_TRUE(got.has_value());

@@ -114,6 +114,11 @@ Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
   min_samples_ = min_duration_samples(policy.params.segmentation.min_duration, sample_period_);
   still_ = stationary_primitive(policy.dof);
   const auto dof = static_cast<Eigen::Index>(robot.dof());
+  motion_floor_.resize(dof);
+  for (Eigen::Index j = 0; j < dof; ++j) {
+    motion_floor_[j] = policy.params.segmentation.min_motion_fraction *
+                       robot.joints[static_cast<std::size_t>(j)].max_velocity;
+  }
   for (const PrimitiveInfo& info : policy.primitives) {
     Eigen::VectorXd v = Eigen::VectorXd::Zero(dof);
     for (Eigen::Index j = 0; j < dof; ++j) {
@@ -121,9 +126,7 @@ Instructor::Instructor(const InstructionPolicy& policy, const RobotModel& robot,
       if (m == Motion::kStationary) continue;
       const double sign = m == Motion::kPositive ? 1.0 : -1.0;
       // theta's mean speed, never with the wrong sign, never slower than the motion floor.
-      const double floor_speed = policy.params.segmentation.min_motion_fraction *
-                                 robot.joints[static_cast<std::size_t>(j)].max_velocity;
-      v[j] = sign * std::max(std::abs(info.velocity_mean[j]), floor_speed);
+      v[j] = sign * std::max(std::abs(info.velocity_mean[j]), motion_floor_[j]);
     }
     velocity_.push_back(std::move(v));
   }
@@ -253,16 +256,15 @@ Eigen::VectorXd Instructor::aimed(std::size_t i, std::size_t k, const ObjectStat
   for (int pass = 0; pass < 2; ++pass) {
     for (Eigen::Index j = 0; j < v.size(); ++j) {
       if (v[j] == 0.0) continue;
-      const JointSpec& spec = robot_.joints[static_cast<std::size_t>(j)];
       const double sign = v[j] > 0.0 ? 1.0 : -1.0;
-      const double floor_speed =
-          policy_.params.segmentation.min_motion_fraction * spec.max_velocity;
+      const double floor_speed = motion_floor_[j];
+      const double top =
+          std::max(floor_speed, robot_.joints[static_cast<std::size_t>(j)].max_velocity);
       const double mean = std::abs(info.velocity_mean[j]);
       const double sd = std::sqrt(std::max(0.0, info.velocity_variance[j]));
       for (const double f : {-1.0, -0.5, 0.5, 1.0}) {
         Eigen::VectorXd trial = v;
-        trial[j] = sign * std::clamp(mean + f * sd, floor_speed,
-                                     std::max(floor_speed, spec.max_velocity));
+        trial[j] = sign * std::clamp(mean + f * sd, floor_speed, top);
         if (trial[j] == v[j]) continue;
         const double m2 = reach(k, point, trial, q, kLookAhead).best_m2;
         if (m2 < best - kAimGain) {

@@ -219,6 +219,7 @@ class Instructor {
   std::vector<Eigen::Matrix4d> inverse_cov_;
   std::vector<double> log_norm_;
   std::vector<Eigen::VectorXd> velocity_;  // [rad/s] per primitive: theta's mean with its signs
+  Eigen::VectorXd motion_floor_;           // [rad/s] per joint: slowest speed a motion is shown at
   std::vector<std::size_t> edge_begin_;    // per subgoal: first edge index (edges sorted by from)
   std::vector<TaskObject> objects_;
   int min_samples_ = 1;                    // debounce, in samples

@@ -803,5 +803,55 @@ TEST(InferenceRules, AMovesSpeedsAreAimedAtItsTargetWithinTheExpertsSpread) {
   EXPECT_LE(nearest, arrive);
 }
 
+// Another route (section 4.4, rerouted): the plan follows the operator who got somewhere else
+// on their own. The hand policy plus a subgoal T5 at q = (0.5, 0.5) from which the experts go
+// on with 32 to T2 (edge T5 -32-> T2, pi(T5) after 11: 32 x5). At q = 0 the plan starts with
+// 12 -> T1. The operator does 11 instead, which no expert does from S0 (no edge: not adopted),
+// and is at T5 (the pose jumps there): after one sample the instructed 12 no longer approaches
+// T1 and a correction toward T1 follows (23, a_CL). Once the operator's 11, begun under that
+// instruction, has lasted adopt_time (0.2 s), the plan goes on from T5 with 11 as the previous
+// primitive: 32 -> T2. The same 11 done at S0, where the plan comes from, changes nothing.
+InstructionPolicy policy_with_t5(const RobotModel& robot) {
+  InstructionPolicy p = hand_policy(robot);
+  p.subgoals.push_back(subgoal_at(robot, objects()[0], Eigen::Vector2d(0.5, 0.5)));
+  p.subgoal_counts.conservativeResize(6, 6);
+  p.subgoal_counts.row(5).setZero();
+  p.subgoal_counts.col(5).setZero();
+  p.subgoal_counts(5, T2) = 5;
+  p.subgoal_start_counts = Eigen::VectorXd::Zero(6);
+  p.transition_counts.push_back(Eigen::MatrixXd::Zero(5, 5));
+  p.transition_counts[5](k11, k32) = 5;
+  p.edges.push_back(edge(5, "32", T2));
+  return p;
+}
+
+TEST(InferenceRules, AnOperatorWhoTookAnotherRouteIsGuidedOnFromWhereTheMachineIs) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = policy_with_t5(robot);
+  Session s(p, robot);
+  ASSERT_EQ(s.run("22", 1).instructed, code("12"));
+  s.q = Eigen::Vector2d(0.5, 0.5);
+  const Instruction& corrected = s.run("11", 1);
+  ASSERT_EQ(corrected.event, PlanEvent::kNoProgress);
+  ASSERT_EQ(corrected.instructed, code("23"));
+  ASSERT_EQ(corrected.target.subgoal, static_cast<int>(T1));
+  ASSERT_EQ(corrected.subgoal, 5);
+  ASSERT_TRUE(corrected.in_region);
+  // 11 is accepted at the second sample (0.12 s) and has lasted 0.2 s five samples later.
+  const Instruction& before = s.run("11", 5);
+  EXPECT_EQ(before.target.subgoal, static_cast<int>(T1)) << "rerouted before adopt_time";
+  const Instruction& out = s.run("11", 1);
+  EXPECT_EQ(out.event, PlanEvent::kRerouted);
+  EXPECT_STREQ(plan_event_name(out.event), "rerouted");
+  EXPECT_EQ(out.instructed, code("32"));
+  EXPECT_EQ(out.target.subgoal, static_cast<int>(T2));
+
+  Session here(p, robot);
+  here.run("22", 1);
+  const Instruction& at_origin = here.run("11", 25);  // 1 s of 11 at S0
+  EXPECT_EQ(at_origin.instructed, code("12"));
+  EXPECT_EQ(at_origin.event, PlanEvent::kStart);
+}
+
 }  // namespace
 }  // namespace coteach

@@ -81,6 +81,8 @@ const char* plan_event_name(PlanEvent e) {
       return "adopted";
     case PlanEvent::kLeft:
       return "left";
+    case PlanEvent::kRerouted:
+      return "rerouted";
   }
   return "?";
 }
@@ -548,7 +550,8 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
     from_ = from;
     plan_prev_ = prev;
     out_.from_object = policy_.subgoals[from].object;
-    if (why == PlanEvent::kArrived || why == PlanEvent::kStart) {
+    const bool reached = why == PlanEvent::kArrived || why == PlanEvent::kRerouted;
+    if (reached || why == PlanEvent::kStart) {
       if (out_.from_object != visits_object_) {  // a new visit to an object: its loops start over
         std::fill(visits_.begin(), visits_.end(), 0);
         visits_object_ = out_.from_object;
@@ -556,7 +559,7 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
       ++visits_[from];
       stay_time_ = 0.0;
     }
-    if (why == PlanEvent::kArrived && from != opening_from_) opening_ = false;
+    if (reached && from != opening_from_) opening_ = false;
     std::vector<Candidate> cands;
     // Until the plan has left the subgoal where the episode began, the experts' openings there
     // lead (every demonstration began empty-handed; the pose alone cannot tell an empty bucket
@@ -985,6 +988,10 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
   const bool adopt_due = !adopted_checked_ && current_ != out_.instructed &&
                          current_ != still_ && current_since_ >= since_ &&
                          time - current_since_ >= g.adopt_time - 1e-9;
+  if (rerouted(time)) {
+    plan_from(static_cast<std::size_t>(active_), current_, PlanEvent::kRerouted, q);
+    return;
+  }
   if (!is_blocked && joint_goal_pending(q, v)) {
     if (adopt_due) adopt_operator_move(q);
     return;
@@ -1005,6 +1012,22 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
   } else if (adopt_due) {
     adopt_operator_move(q);
   }
+}
+
+// The operator's own move (not the instruction, not the one it replaced, which a late operator
+// may still be finishing, and not a pause), begun under this instruction and lasting adopt_time,
+// has brought the machine inside the region of another subgoal than the one the plan comes from
+// or leads to: the operator took another route through the task. Insisting on the old target
+// pulls them back along the experts' path (an instruction nobody follows is never re-planned:
+// the instructed motion would still lead there); the plan goes on from where the machine is,
+// with the operator's move as the previous primitive (pi(X) conditioned on it).
+bool Instructor::rerouted(double time) const {
+  if (current_ == out_.instructed || current_ == still_ || current_ == replaced_) return false;
+  const double lasted = time - current_since_;
+  if (current_since_ < since_ || lasted < policy_.params.guidance.adopt_time - 1e-9) return false;
+  if (active_ < 0) return false;
+  const auto here = static_cast<std::size_t>(active_);
+  return here != from_ && active_ != out_.target.subgoal && visits_[here] < kMaxVisits;
 }
 
 // The operator does something else, on purpose (it has lasted): if experts make that move here

@@ -26,6 +26,8 @@ enum class PlanEvent : std::uint8_t {
                    ///< the experts' did
   kAdopted = 5,    ///< the operator's own move is one experts make here: the plan follows it
   kLeft = 6,       ///< a timed move took the machine out of its subgoal: plan onward from there
+  kRerouted = 7,   ///< the operator's own move took the machine to another subgoal than the
+                   ///< plan's: the plan goes on from there
 };
 const char* plan_event_name(PlanEvent e);  ///< "start", "arrived", ...
 
@@ -209,6 +211,7 @@ class Instructor {
   void advance_toward_target(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                              const Pose& pose);
   void adopt_operator_move(const Eigen::VectorXd& q);
+  bool rerouted(double time) const;
 
   const InstructionPolicy& policy_;
   const RobotModel& robot_;

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "core_fixtures.hpp"
 #include "coteach/core/evaluation.hpp"
@@ -851,6 +852,31 @@ TEST(InferenceRules, AnOperatorWhoTookAnotherRouteIsGuidedOnFromWhereTheMachineI
   const Instruction& at_origin = here.run("11", 25);  // 1 s of 11 at S0
   EXPECT_EQ(at_origin.instructed, code("12"));
   EXPECT_EQ(at_origin.event, PlanEvent::kStart);
+}
+
+// A late operator still finishing the instruction that was replaced has not taken another
+// route. At T1 (the pose jumps there while the operator holds still) the plan arrives and
+// instructs 32 back to S0, replacing 12. The operator, late, now does 12 and the pose is at T5:
+// 12 is the replaced instruction, so the plan stays on 32; an own move (11) there is rerouted.
+TEST(InferenceRules, ALateOperatorFinishingTheReplacedInstructionIsNotRerouted) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = policy_with_t5(robot);
+  for (const char* own : {"12", "11"}) {
+    Session s(p, robot);
+    ASSERT_EQ(s.run("22", 1).instructed, code("12"));
+    s.q = Eigen::Vector2d(0.5, 0.0);
+    const Instruction& arrived = s.run("22", 1);
+    ASSERT_EQ(arrived.event, PlanEvent::kArrived);
+    ASSERT_EQ(arrived.instructed, code("32"));
+    s.q = Eigen::Vector2d(0.5, 0.5);
+    const Instruction& out = s.run(own, 8);  // accepted at the 2nd sample, 0.2 s at the 7th
+    if (std::string(own) == "12") {
+      EXPECT_EQ(out.instructed, code("32")) << "the late 12 was taken for a route of its own";
+      EXPECT_NE(out.event, PlanEvent::kRerouted);
+    } else {
+      EXPECT_EQ(out.event, PlanEvent::kRerouted);
+    }
+  }
 }
 
 }  // namespace

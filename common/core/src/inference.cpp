@@ -985,9 +985,7 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
   // retaining curl). Once met, the move ends where it no longer approaches, inside the stay
   // radius.
   const bool had_goals = joint_goal_.size() > 0;
-  const bool adopt_due = !adopted_checked_ && current_ != out_.instructed &&
-                         current_ != still_ && current_since_ >= since_ &&
-                         time - current_since_ >= g.adopt_time - 1e-9;
+  const bool adopt_due = !adopted_checked_ && own_move_lasted(time);
   if (rerouted(time)) {
     plan_from(static_cast<std::size_t>(active_), current_, PlanEvent::kRerouted, q);
     return;
@@ -1022,12 +1020,17 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
 // the instructed motion would still lead there); the plan goes on from where the machine is,
 // with the operator's move as the previous primitive (pi(X) conditioned on it).
 bool Instructor::rerouted(double time) const {
-  if (current_ == out_.instructed || current_ == still_ || current_ == replaced_) return false;
-  const double lasted = time - current_since_;
-  if (current_since_ < since_ || lasted < policy_.params.guidance.adopt_time - 1e-9) return false;
+  if (!own_move_lasted(time) || current_ == replaced_) return false;
   if (active_ < 0) return false;
   const auto here = static_cast<std::size_t>(active_);
   return here != from_ && active_ != out_.target.subgoal && visits_[here] < kMaxVisits;
+}
+
+// The operator's primitive is not the instruction nor a pause, began under the instruction on
+// the screen and has lasted adopt_time: a move of their own, on purpose.
+bool Instructor::own_move_lasted(double time) const {
+  return current_ != out_.instructed && current_ != still_ && current_since_ >= since_ &&
+         time - current_since_ >= policy_.params.guidance.adopt_time - 1e-9;
 }
 
 // The operator does something else, on purpose (it has lasted): if experts make that move here

@@ -212,6 +212,7 @@ class Instructor {
                              const Pose& pose);
   void adopt_operator_move(const Eigen::VectorXd& q);
   bool rerouted(double time) const;
+  bool own_move_lasted(double time) const;
 
   const InstructionPolicy& policy_;
   const RobotModel& robot_;

@@ -661,9 +661,12 @@ TEST(Instructor, AMoveInsideASubgoalGoesOnToTheAngleTheExpertsEndedItAt) {
 // after every wiggle is another wiggle: a loop that never leaves a. A stay is filled with timed
 // moves only for as long as the experts' stays lasted (their timed time at a per move that left
 // it: (20 + 18) x 0.6 s / 8 = 2.85 s); then only the move that leads on is left.
+// The counts are set by hand, so the edges' joint arrivals (from the demo's few segments) would
+// read as 20 experts agreeing to the milliradian, and their joint stops (section 4.4, passed)
+// would end each wiggle there: the pose rules alone here.
 TEST(Instructor, TimedMovesFillAStayOnlyAsLongAsTheExpertsStayed) {
   const RobotModel robot = test::planar_robot(2);
-  InstructionPolicy p = sweep_policy(robot);
+  InstructionPolicy p = without_joint_arrivals(sweep_policy(robot));
   const std::size_t a = swing_to_b(p).from;
   edge_of(p, a, "21").count = 20;
   edge_of(p, a, "23").count = 18;

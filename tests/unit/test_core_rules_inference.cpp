@@ -426,6 +426,39 @@ TEST(InferenceRules, ATimedMoveIntoAJointLimitIsReplanned) {
   EXPECT_NE(out.instructed, code("11"));
 }
 
+// A timed move ends where the experts ended it (section 4.4, passed). The edge S0 -11-> S0 now
+// has 5 segments whose arrivals agree: both joints at 0.1 +- 0.03 rad, so its joint stop is
+// 0.1 + 2 * 0.03 = 0.16 rad. S0 is made wider (2 cm, 0.11 rad) so that the poses below stay
+// inside its stay radius and `left` cannot end the move. The operator's 11 is adopted at 0.28 s
+// and the plan has measured its reaction: 0.2 + 0.3 (0.04 - 0.2) = 0.152 s, so the joints a
+// reaction time on are q + 0.076 rad. At q = 0.07 rad that is 0.146: past one standard deviation
+// (0.13), short of the stop, and the move goes on. At q = 0.1 rad it is 0.176, past the stop:
+// the move ends long before the experts' 1 s is up.
+TEST(InferenceRules, ATimedMoveEndsWhereTheExpertsEndedIt) {
+  const RobotModel robot = test::planar_robot(2);
+  InstructionPolicy p = hand_policy(robot);
+  p.subgoals[S0].covariance = Eigen::Vector4d(4e-4, 4e-4, 4e-4, 1.2e-2).asDiagonal();
+  SubgoalEdge within = edge(S0, "11", S0);
+  within.count = 5;
+  within.arrival_joints = Eigen::Vector2d(0.1, 0.1);
+  within.arrival_joints_sd = Eigen::Vector2d(0.03, 0.03);
+  p.edges.insert(p.edges.begin(), within);
+  Session s(p, robot);
+  s.run("22", 1);
+  s.run("11", 2);
+  const Instruction& adopted = s.run("11", 5);  // t = 0.28 s
+  ASSERT_EQ(adopted.event, PlanEvent::kAdopted);
+  ASSERT_TRUE(adopted.target.timed);
+  s.q = Eigen::Vector2d(0.07, 0.07);
+  const Instruction& short_of_it = s.run("11", 3);
+  EXPECT_EQ(short_of_it.instructed, code("11"));
+  EXPECT_EQ(short_of_it.event, PlanEvent::kAdopted);
+  s.q = Eigen::Vector2d(0.1, 0.1);
+  const Instruction& out = s.run("11", 1);  // t = 0.44 s
+  EXPECT_STREQ(plan_event_name(out.event), "passed");
+  EXPECT_NE(out.instructed, code("11"));
+}
+
 // Outputs (section 4.7): the desired velocity is theta's mean speed with the primitive's sign,
 // never below the motion floor (min_motion_fraction 0.05 * max velocity); a stick is
 // sign * v / max_velocity clipped to [-1, 1].

@@ -37,6 +37,10 @@ constexpr double kJacobianStep = 1e-4;
 // curled past the experts' pitch, and the re-plans that followed opened it: 31 % spills
 // against 1.6 % without; from 5 on, 1.6 %).
 constexpr std::size_t kJointGoalCount = 5;
+// A timed move's joint stop lies this many of the experts' standard deviations past the mean
+// of their arrivals (a one-sided 98 % bound of a Gaussian): a joint carried beyond it has gone
+// where the experts making this move did not.
+constexpr double kJointStopSd = 2.0;
 // Subgoals the plan may pass through in one decision because the machine is already inside
 // them (bounds the chain where several overlap).
 constexpr int kMaxHops = 4;
@@ -83,6 +87,8 @@ const char* plan_event_name(PlanEvent e) {
       return "left";
     case PlanEvent::kRerouted:
       return "rerouted";
+    case PlanEvent::kPassed:
+      return "passed";
   }
   return "?";
 }
@@ -400,6 +406,7 @@ bool Instructor::executable(const SubgoalEdge& edge, const Eigen::VectorXd& q, c
       // inside the subgoal where the bucket fills.
       c.joint_goal = joint_goals(edge, i, q);
       c.joint_deadline = edge.duration_max;
+      c.joint_stop = joint_stops(edge, i);
     }
     return true;
   }
@@ -457,6 +464,32 @@ Eigen::VectorXd Instructor::joint_goals(const SubgoalEdge& e, std::size_t i,
     any = true;
   }
   return any ? goal : Eigen::VectorXd();
+}
+
+Eigen::VectorXd Instructor::joint_stops(const SubgoalEdge& e, std::size_t i) const {
+  const auto n = static_cast<Eigen::Index>(robot_.dof());
+  if (e.arrival_joints.size() != n || e.count < kJointGoalCount) return {};
+  Eigen::VectorXd stop = Eigen::VectorXd::Constant(n, std::nan(""));
+  bool any = false;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double v = velocity_[i][j];
+    const double sd = e.arrival_joints_sd[j];
+    if (v == 0.0 || !(sd <= kJointGoalSd)) continue;
+    stop[j] = e.arrival_joints[j] + (v > 0.0 ? 1.0 : -1.0) * kJointStopSd * sd;
+    any = true;
+  }
+  return any ? stop : Eigen::VectorXd();
+}
+
+bool Instructor::joint_stop_passed(const Eigen::VectorXd& q, const Eigen::VectorXd& v) const {
+  if (joint_stop_.size() != q.size()) return false;
+  const auto i = *policy_.primitive_index(out_.instructed);
+  for (Eigen::Index j = 0; j < q.size(); ++j) {
+    if (std::isnan(joint_stop_[j])) continue;
+    const double s = velocity_[i][j] > 0.0 ? 1.0 : -1.0;
+    if (s * (q[j] + v[j] * lead() - joint_stop_[j]) > 0.0) return true;
+  }
+  return false;
 }
 
 bool Instructor::joint_goal_pending(const Eigen::VectorXd& q, const Eigen::VectorXd& v) const {
@@ -524,6 +557,7 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
   since_ = now_;
   if (c.timed) stay_time_ += c.duration;
   joint_goal_ = c.joint_goal;
+  joint_stop_ = c.joint_stop;
   // The speeds to instruct: theta's mean for a timed instruction, aimed at the target for a
   // move toward one (a hold of a policy without a stationary primitive has none).
   const auto i = policy_.primitive_index(c.primitive);
@@ -943,9 +977,10 @@ void Instructor::judge_erroneous(bool had_instruction) {
   }
 }
 
-// A timed move ends when its time is up, when it is blocked by a joint limit, or when the
-// machine leaves the subgoal it started from; while a joint goal of the move is short (and not
-// blocked), neither its time nor leaving ends it.
+// A timed move ends when its time is up, when a joint it moves passes where the experts ended
+// this move, when it is blocked by a joint limit, or when the machine leaves the subgoal it
+// started from; while a joint goal of the move is short (and not blocked), none of these but
+// the limit ends it.
 void Instructor::advance_timed(double time, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                                const Pose& pose) {
   const GuidanceParams& g = policy_.params.guidance;
@@ -954,6 +989,11 @@ void Instructor::advance_timed(double time, const Eigen::VectorXd& q, const Eige
   if (!is_blocked && joint_goal_pending(q, v)) return;
   if (time >= until_ - 1e-9) {
     plan_from(from_, out_.instructed, PlanEvent::kTimeUp, q);
+  } else if (joint_stop_passed(q, v)) {
+    // A late operator carries the joint on for a reaction time after the change: the experts'
+    // drag that ends at an arm angle, run on past it, left the backhoe's curl too late to hold
+    // the load.
+    plan_from(from_, out_.instructed, PlanEvent::kPassed, q);
   } else if (is_blocked) {
     plan_from(from_, out_.instructed, PlanEvent::kBlocked, q);
   } else if (out_.instructed != still_ && mahalanobis2(from_, pose) > g.stay_mahalanobis2) {

@@ -28,6 +28,7 @@ enum class PlanEvent : std::uint8_t {
   kLeft = 6,       ///< a timed move took the machine out of its subgoal: plan onward from there
   kRerouted = 7,   ///< the operator's own move took the machine to another subgoal than the
                    ///< plan's: the plan goes on from there
+  kPassed = 8,     ///< a timed move carried a joint past where the experts ended that move
 };
 const char* plan_event_name(PlanEvent e);  ///< "start", "arrived", ...
 
@@ -125,6 +126,9 @@ class Instructor {
     /// edge of the experts' consistent arrivals on this edge), NaN where none; empty: none.
     Eigen::VectorXd joint_goal;
     double joint_deadline = 0.0;  ///< [s] after the start, the goals no longer hold the move
+    /// Timed moves: per joint, the angle [rad] past which the experts did not carry the joint
+    /// on this move (the far edge of their consistent arrivals), NaN where none; empty: none.
+    Eigen::VectorXd joint_stop;
     bool corrective = false;      ///< a_CL toward the target, not one of the experts' moves
     /// [rad/s] Joint speeds aimed at the target (aimed()), where already worked out; empty:
     /// worked out when instructed.
@@ -184,6 +188,11 @@ class Instructor {
   /// The experts' consistent joint arrivals on edge e that primitive i still has to reach from
   /// q (Candidate::joint_goal); empty when none.
   Eigen::VectorXd joint_goals(const SubgoalEdge& e, std::size_t i, const Eigen::VectorXd& q) const;
+  /// Candidate::joint_stop of primitive i on edge e; empty when none.
+  Eigen::VectorXd joint_stops(const SubgoalEdge& e, std::size_t i) const;
+  /// A joint of the instruction, moving on at v [rad/s] from q for a reaction time, passes its
+  /// stop (joint_stop_).
+  bool joint_stop_passed(const Eigen::VectorXd& q, const Eigen::VectorXd& v) const;
   /// A joint goal of the instruction is still ahead of where the operator will be a reaction
   /// time from now (q moving on at v).
   bool joint_goal_pending(const Eigen::VectorXd& q, const Eigen::VectorXd& v) const;
@@ -256,6 +265,7 @@ class Instructor {
   double until_ = 0.0;                // [s] end of a timed instruction
   ObjectState point_ = ObjectState::Zero();  // where the instruction ends, in the target's frame
   Eigen::VectorXd joint_goal_;        // the instruction's joint goals (Candidate::joint_goal)
+  Eigen::VectorXd joint_stop_;        // its joint stops (Candidate::joint_stop)
   Eigen::VectorXd aim_;               // [rad/s] the instruction's joint speeds (aimed())
   Eigen::VectorXd joint_start_;       // [rad] joint positions when the instruction started
   double joint_until_ = 0.0;          // [s] when they stop holding it

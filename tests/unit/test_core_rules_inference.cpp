@@ -429,11 +429,11 @@ TEST(InferenceRules, ATimedMoveIntoAJointLimitIsReplanned) {
 // A timed move ends where the experts ended it (section 4.4, passed). The edge S0 -11-> S0 now
 // has 5 segments whose arrivals agree: both joints at 0.1 +- 0.03 rad, so its joint stop is
 // 0.1 + 2 * 0.03 = 0.16 rad. S0 is made wider (2 cm, 0.11 rad) so that the poses below stay
-// inside its stay radius and `left` cannot end the move. The operator's 11 is adopted at 0.28 s
-// and the plan has measured its reaction: 0.2 + 0.3 (0.04 - 0.2) = 0.152 s, so the joints a
-// reaction time on are q + 0.076 rad. At q = 0.07 rad that is 0.146: past one standard deviation
-// (0.13), short of the stop, and the move goes on. At q = 0.1 rad it is 0.176, past the stop:
-// the move ends long before the experts' 1 s is up.
+// inside its stay radius and `left` cannot end the move. The operator's 11 is adopted at 0.28 s;
+// no reaction has been measured (the operator was doing 11 already), so the plan expects the
+// 0.2 s prior and the joints a reaction time on are q + 0.1 rad. At q = 0.045 rad that is 0.145:
+// past one standard deviation (0.13), short of the stop, and the move goes on. At q = 0.07 rad
+// it is 0.17, past the stop: the move ends long before the experts' 1 s is up.
 TEST(InferenceRules, ATimedMoveEndsWhereTheExpertsEndedIt) {
   const RobotModel robot = test::planar_robot(2);
   InstructionPolicy p = hand_policy(robot);
@@ -449,11 +449,11 @@ TEST(InferenceRules, ATimedMoveEndsWhereTheExpertsEndedIt) {
   const Instruction& adopted = s.run("11", 5);  // t = 0.28 s
   ASSERT_EQ(adopted.event, PlanEvent::kAdopted);
   ASSERT_TRUE(adopted.target.timed);
-  s.q = Eigen::Vector2d(0.07, 0.07);
+  s.q = Eigen::Vector2d(0.045, 0.045);
   const Instruction& short_of_it = s.run("11", 3);
   EXPECT_EQ(short_of_it.instructed, code("11"));
   EXPECT_EQ(short_of_it.event, PlanEvent::kAdopted);
-  s.q = Eigen::Vector2d(0.1, 0.1);
+  s.q = Eigen::Vector2d(0.07, 0.07);
   const Instruction& out = s.run("11", 1);  // t = 0.44 s
   EXPECT_STREQ(plan_event_name(out.event), "passed");
   EXPECT_NE(out.instructed, code("11"));
@@ -533,6 +533,30 @@ TEST(InferenceRules, AJointTheNextMoveContinuesKeepsItsSpeed) {
     EXPECT_EQ(out.desired_velocity[1], 0.0);
     EXPECT_NEAR(out.joystick[0], out.desired_velocity[0], 1e-12);
   }
+}
+
+// No reaction is measured for an instruction the operator is already executing (section 4.8).
+// As in the arrival test below, the operator holds still for 0.6 s and then follows 12: reaction
+// 0.32 s. Then it does 21 on its own; the experts make 21 from S0 (to T2), so after 0.2 s the
+// plan adopts it. The operator was doing 21 already: had the next sample counted as a response
+// (0.04 s), the reaction would be 0.32 + 0.3 (0.04 - 0.32) = 0.236 s. At q1 = 0.36 rad moving
+// with 21, T2 is 0.28 s ahead: within the 0.32 s measured, so the plan arrives there and moves on;
+// 0.236 s would be too short.
+TEST(InferenceRules, AnInstructionTheOperatorAlreadyFollowsMeasuresNoReaction) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = hand_policy(robot);
+  Session s(p, robot);
+  ASSERT_EQ(s.run("22", 15).instructed, code("12"));
+  s.run("12", 1);  // t = 0.6 s
+  const Instruction& adopted = s.run("21", 8);
+  ASSERT_EQ(adopted.event, PlanEvent::kAdopted);
+  ASSERT_EQ(adopted.instructed, code("21"));
+  ASSERT_EQ(adopted.target.subgoal, static_cast<int>(T2));
+  s.run("21", 2);
+  s.q = Eigen::Vector2d(0.0, 0.36);
+  const Instruction& out = s.run("21", 1);
+  EXPECT_EQ(out.event, PlanEvent::kArrived);
+  EXPECT_NE(out.instructed, code("21"));
 }
 
 // A move must bring the machine at least 20 % closer to its target to be a candidate (section

@@ -533,7 +533,9 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
   if (c.primitive != out_.instructed) {
     replaced_ = out_.instructed;
     replaced_at_ = now_;
-    awaiting_response_ = true;
+    // An instruction the operator is already executing (an adopted move, a late operator's
+    // move the plan has caught up with) shows no reaction to the screen: none is measured.
+    awaiting_response_ = out_.raw != c.primitive;
   }
   out_.instructed = c.primitive;
   if (!c.corrective) expert_move_ = c.primitive;

@@ -491,11 +491,13 @@ TEST(InferenceRules, SticksScaleBySignAndMaxVelocityAndClip) {
   }
 }
 
-// Near the target the speed ramps down: scale = time to go / approach_time (0.3 s). At
-// q0 = 0.36 rad, 0.14 rad short of T1 (chord 0.6 sin 0.07 = 4.197 cm = D 4.197 sd; one sample of
-// 12 later 0.6 sin 0.06 = 3.598 sd), the arrival radius sqrt(3.36) = 1.833 sd:
+// Near the target the speed ramps down: scale = time to go / window, the window being the
+// operator's reaction time as the plan has it, at most approach_time (0.3 s). Nothing measured
+// yet: the 0.2 s prior. At q0 = 0.36 rad, 0.14 rad short of T1 (chord 0.6 sin 0.07 = 4.197 cm =
+// D 4.197 sd; one sample of 12 later 0.6 sin 0.06 = 3.598 sd), the arrival radius
+// sqrt(3.36) = 1.833 sd:
 //   rate of D^2 = (3.598^2 - 4.197^2) / 0.04 = -116.68 /s, speed of D = 116.68 / (2 * 4.197) =
-//   13.90 sd/s, time to go = (4.197 - 1.833) / 13.90 = 0.1700 s, scale 0.567, v = 0.283 rad/s.
+//   13.90 sd/s, time to go = (4.197 - 1.833) / 13.90 = 0.1700 s, scale 0.850, v = 0.425 rad/s.
 TEST(InferenceRules, SpeedRampsDownByTheTimeToGo) {
   const RobotModel robot = test::planar_robot(2);
   const InstructionPolicy p = hand_policy(robot);
@@ -504,7 +506,7 @@ TEST(InferenceRules, SpeedRampsDownByTheTimeToGo) {
   s.q = Eigen::Vector2d(0.36, 0.0);
   const Instruction& out = s.run("22", 1);
   ASSERT_EQ(out.instructed, code("12"));
-  EXPECT_NEAR(out.desired_velocity[0], 0.5 * 0.1700 / 0.3, 1e-3);
+  EXPECT_NEAR(out.desired_velocity[0], 0.5 * 0.1700 / 0.2, 1e-3);
   EXPECT_NEAR(out.joystick[0], out.desired_velocity[0], 1e-12);
   // Progress: from D 14.83 sd at the start to 4.197, of the way to the arrival radius 1.833:
   // (14.83 - 4.197) / (14.83 - 1.833) = 0.818.
@@ -514,7 +516,7 @@ TEST(InferenceRules, SpeedRampsDownByTheTimeToGo) {
 // The ramp slows only the joints that stop there: a joint that the experts' most likely next
 // move at the target keeps moving the same way (`next_ranked` front) keeps its speed. With
 // pi(T1)[12] given 11 x10 (so 11 10.1, 21 6.1, 23 4.1, 32 2.1 over 22.4: 11 first), 11 moves
-// joint 0 the same way as 12 (+): at the same q0 = 0.36 as above, where the ramp gives 0.283
+// joint 0 the same way as 12 (+): at the same q0 = 0.36 as above, where the ramp gives 0.425
 // rad/s, joint 0 keeps theta's 0.5 rad/s (stick 0.5 / 1.0). When the next move is the reverse
 // (32 first, by 32 x10), joint 0 is ramped as above.
 TEST(InferenceRules, AJointTheNextMoveContinuesKeepsItsSpeed) {
@@ -529,10 +531,41 @@ TEST(InferenceRules, AJointTheNextMoveContinuesKeepsItsSpeed) {
     ASSERT_EQ(out.instructed, code("12"));
     ASSERT_FALSE(out.next_ranked.empty());
     EXPECT_EQ(out.next_ranked.front(), code(continues ? "11" : "32"));
-    EXPECT_NEAR(out.desired_velocity[0], continues ? 0.5 : 0.5 * 0.1700 / 0.3, 1e-3) << continues;
+    EXPECT_NEAR(out.desired_velocity[0], continues ? 0.5 : 0.5 * 0.1700 / 0.2, 1e-3) << continues;
     EXPECT_EQ(out.desired_velocity[1], 0.0);
     EXPECT_NEAR(out.joystick[0], out.desired_velocity[0], 1e-12);
   }
+}
+
+// The ramp's window is the operator's measured reaction time, at most approach_time (0.3 s).
+// A prompt operator, who follows 12 at once (0.04 s: reaction 0.2 + 0.3 (0.04 - 0.2) = 0.152 s),
+// is slowed only within 0.152 s of the arrival: at q0 = 0.36 (time to go 0.1700 s, as above) not
+// at all; at q0 = 0.4 (D 0.6 sin 0.05 = 2.999 sd, a sample later 0.6 sin 0.04 = 2.399 sd: rate of
+// D^2 -80.95 /s, speed of D 13.50 sd/s, time to go 0.0864 s) by 0.0864 / 0.152 = 0.568. A slow
+// one, who holds still for 0.6 s before following (reaction 0.32 s), gets the 0.3 s cap: at
+// q0 = 0.33 (D 0.6 sin 0.085 = 5.094 sd, a sample later 4.496 sd: rate of D^2 -143.4 /s, speed of
+// D 14.08 sd/s, time to go 0.2316 s) by 0.2316 / 0.3 = 0.772 (over its own 0.32 s it would be
+// 0.724). The slow operator holds still there, so the plan does not take the arrival as due.
+TEST(InferenceRules, TheRampLastsTheOperatorsReactionTimeUpToApproachTime) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = hand_policy(robot);
+  Session prompt(p, robot);
+  ASSERT_EQ(prompt.run("22", 1).instructed, code("12"));
+  prompt.run("12", 1);  // t = 0.04 s: the response
+  prompt.q = Eigen::Vector2d(0.36, 0.0);
+  EXPECT_NEAR(prompt.run("22", 1).desired_velocity[0], 0.5, 1e-9);
+  prompt.q = Eigen::Vector2d(0.4, 0.0);
+  const Instruction& near = prompt.run("22", 1);
+  ASSERT_EQ(near.instructed, code("12"));
+  EXPECT_NEAR(near.desired_velocity[0], 0.5 * 0.0864 / 0.152, 2e-3);
+
+  Session slow(p, robot);
+  ASSERT_EQ(slow.run("22", 15).instructed, code("12"));  // t = 0 .. 0.56 s
+  slow.run("12", 1);                                     // t = 0.6 s: the response
+  slow.q = Eigen::Vector2d(0.33, 0.0);
+  const Instruction& capped = slow.run("22", 1);
+  ASSERT_EQ(capped.instructed, code("12"));
+  EXPECT_NEAR(capped.desired_velocity[0], 0.5 * 0.2316 / 0.3, 2e-3);
 }
 
 // No reaction is measured for an instruction the operator is already executing (section 4.8).

@@ -764,13 +764,16 @@ void Instructor::fill_outputs(const Eigen::VectorXd& q, const Pose& pose) {
   double scale = 1.0;
   if (idx && !t.timed && distance > arrive) {
     // Ramp down near the target: the predicted time of arrival at the instructed speeds, over the
-    // approach time, so that an operator who follows the bars slows down where experts do.
+    // ramp's window, so that an operator who follows the bars late still stops near it.
     const double rate = approach_rate(k, point_, aim_, q);  // d(m2)/dt
     if (rate < 0.0) {
       const double time_to_go = (distance - arrive) / (-rate / (2.0 * distance));
       const GuidanceParams& g = policy_.params.guidance;
-      if (g.approach_time > 0.0) {
-        scale = std::clamp(time_to_go / g.approach_time, g.min_speed_fraction, 1.0);
+      // The ramp lasts the operator's measured reaction time (screen to machine motion), at
+      // most approach_time: the delay it makes up for is the operator's own.
+      const double window = std::min(g.approach_time, lead());
+      if (window > 0.0) {
+        scale = std::clamp(time_to_go / window, g.min_speed_fraction, 1.0);
       }
     }
   }

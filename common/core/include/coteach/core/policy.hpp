@@ -27,7 +27,8 @@ struct GuidanceParams {
   /// 99 % quantile of a 4-D Gaussian, where nearly all the experts' own states there lie.
   /// Outside it, the experts' data for "inside the subgoal" no longer describes the state.
   double stay_mahalanobis2 = 13.28;
-  /// [s] Within this predicted time of arrival the instructed speed ramps down linearly...
+  /// [s] Within this predicted time of arrival, or within the operator's measured reaction time
+  /// where that is shorter, the instructed speed ramps down linearly...
   double approach_time = 0.3;
   /// ...but never below this fraction of theta's mean speed (slower motions are not recognised).
   double min_speed_fraction = 0.35;

@@ -478,7 +478,7 @@ TEST(InferenceRules, SticksScaleBySignAndMaxVelocityAndClip) {
   }
   {
     // Joint 0 max 20 rad/s: the floor 0.05 * 20 = 1 rad/s exceeds theta's 0.5, so the desired
-    // speed is 1 rad/s (T1 is then 0.5 s away, still beyond the 0.3 s ramp) and the stick
+    // speed is 1 rad/s (T1 is then 0.5 s away, beyond the ramp of at most 0.3 s) and the stick
     // 1 / 20 = 0.05; axis sign -1 makes it -0.05.
     RobotModel fast = robot;
     fast.joints[0].max_velocity = 20.0;

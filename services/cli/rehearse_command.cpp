@@ -116,13 +116,15 @@ void show_progress(bool tty, std::size_t done, std::size_t total) {
   }
 }
 
-void print_result(const study::RehearsalResult& r, const study::RehearsalConfig& config) {
+void print_result(const study::RehearsalResult& r, const study::DemoReference& experts,
+                  const study::RehearsalConfig& config) {
   std::printf("completion            %zu / %zu cycles (%.1f %%)\n", r.cycles_done, r.cycles_asked,
               100.0 * r.completion);
   std::printf("mean cycle            %.2f s (experts %.2f s, ratio %.2f)\n", r.mean_cycle_time,
               r.expert_cycle_time, r.cycle_ratio);
-  std::printf("spills                %zu of %zu loads (%.1f %%)\n", r.spills, r.pickups,
-              100.0 * r.spills_per_load);
+  std::printf("spills                %zu of %zu loads (%.1f %%; experts %zu of %zu, %.1f %%)\n",
+              r.spills, r.pickups, 100.0 * r.spills_per_load, experts.spills, experts.pickups,
+              100.0 * experts.spills_per_load);
   std::printf("dump height           %.3f m\n", r.dump_height);
   std::printf("instruction changes   %.1f per min\n", r.changes_per_minute);
   std::printf("reversals (< %.1f s)   %.2f per min\n", config.reversal_window,
@@ -169,6 +171,7 @@ std::vector<Demonstration> RehearseCommand::reference_demos(const sim::World& wo
 }
 
 nlohmann::ordered_json RehearseCommand::result_json(const study::RehearsalResult& r,
+                                                    const study::DemoReference& experts,
                                                     const std::string& world,
                                                     const std::string& reference) const {
   nlohmann::ordered_json j;
@@ -189,6 +192,10 @@ nlohmann::ordered_json RehearseCommand::result_json(const study::RehearsalResult
   j["dumps"] = r.dumps;
   j["spills"] = r.spills;
   j["spills_per_load"] = r.spills_per_load;
+  // The demonstrations judged by the same rules: what the experts themselves spilled.
+  j["expert_loads"] = experts.pickups;
+  j["expert_spills"] = experts.spills;
+  j["expert_spills_per_load"] = number_or_null(experts.spills_per_load);
   j["dump_height_m"] = number_or_null(r.dump_height);
   j["instruction_changes_per_min"] = r.changes_per_minute;
   j["reversals_per_min"] = r.reversals_per_minute;
@@ -211,7 +218,7 @@ int RehearseCommand::run() {
   }
   std::string reference;
   const std::vector<Demonstration> demos = reference_demos(world, reference);
-  const double expert = study::demo_cycle_time(world, demos, config_.pattern);
+  const study::DemoReference experts = study::judge_demos(world, demos, config_.pattern);
 
   std::string trace_text;
   std::function<void(const study::RehearsalSample&)> trace;
@@ -222,14 +229,14 @@ int RehearseCommand::run() {
   }
   const bool tty = isatty(STDERR_FILENO) != 0;
   const study::RehearsalResult r = study::rehearse(
-      policy, world, config_, expert,
+      policy, world, config_, experts.cycle_time,
       [tty](std::size_t done, std::size_t total) { show_progress(tty, done, total); }, trace);
   if (!trace_.empty()) write_output(trace_, trace_text, "--trace");
   if (json_) {
-    std::cout << result_json(r, world.name, reference).dump(2) << "\n";
+    std::cout << result_json(r, experts, world.name, reference).dump(2) << "\n";
     return 0;
   }
-  print_result(r, config_);
+  print_result(r, experts, config_);
   return 0;
 }
 

@@ -26,7 +26,8 @@ class RehearseCommand {
   /// The demonstrations whose mean cycle is the reference, and their description.
   std::vector<Demonstration> reference_demos(const sim::World& world,
                                              std::string& reference) const;
-  nlohmann::ordered_json result_json(const study::RehearsalResult& r, const std::string& world,
+  nlohmann::ordered_json result_json(const study::RehearsalResult& r,
+                                     const study::DemoReference& experts, const std::string& world,
                                      const std::string& reference) const;
 
   CLI::App* cmd_ = nullptr;

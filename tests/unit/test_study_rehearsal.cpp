@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "coteach/core/policy.hpp"
@@ -121,6 +122,34 @@ TEST(Rehearsal, ExpertCycleComesFromTheDemonstrations) {
   const double cycle = demo_cycle_time(world, demos, "iso");
   EXPECT_GE(cycle * 6.0, lower);
   EXPECT_LE(cycle * 6.0, upper);
+}
+
+// The experts' own spills are judged by the same rules as the follower's: the same recorded
+// cycle, with the truck moved 0.2 m further out along its radial axis, releases the load short
+// of the bed. That is a spill, and the cycle has no dump to end it.
+TEST(Rehearsal, ExpertsSpillsAreJudgedByTheWorldsRules) {
+  const sim::World& world = sim::world("excavator");
+  sim::SimOptions options;
+  options.demos = 1;
+  options.cycles = 1;
+  std::vector<Demonstration> demos = {world.simulate(options).demos.front().demo};
+  const DemoReference as_recorded = judge_demos(world, demos, "iso");
+  ASSERT_EQ(as_recorded.pickups, 1u);
+  ASSERT_EQ(as_recorded.dumps, 1u);
+  EXPECT_EQ(as_recorded.spills, 0u);
+  EXPECT_DOUBLE_EQ(as_recorded.spills_per_load, 0.0);
+  EXPECT_GT(as_recorded.cycle_time, 0.0);
+  for (TaskObject& o : demos.front().objects) {
+    if (o.name != "truck") continue;
+    const double r = o.position.head<2>().norm();
+    o.position.head<2>() *= (r + 0.2) / r;
+  }
+  const DemoReference moved = judge_demos(world, demos, "iso");
+  EXPECT_EQ(moved.pickups, 1u);
+  EXPECT_EQ(moved.dumps, 0u);
+  EXPECT_EQ(moved.spills, 1u);
+  EXPECT_DOUBLE_EQ(moved.spills_per_load, 1.0);
+  EXPECT_TRUE(std::isnan(moved.cycle_time));
 }
 
 }  // namespace

@@ -57,12 +57,12 @@ std::size_t count_reversals(PrimitiveCode initial,
   return reversals;
 }
 
-double demo_cycle_time(const sim::World& world, std::span<const Demonstration> demos,
-                       const std::string& pattern) {
+DemoReference judge_demos(const sim::World& world, std::span<const Demonstration> demos,
+                          const std::string& pattern) {
   const std::unique_ptr<sim::ExcavatorPlant> plant = world.make_plant(pattern);
   const std::unique_ptr<sim::TaskJudge> judge = plant->judge().clone();
+  DemoReference r;
   double total = 0.0;
-  std::size_t cycles = 0;
   for (const Demonstration& d : demos) {
     if (d.size() < 2) continue;
     sim::TruckTask task;
@@ -76,14 +76,32 @@ double demo_cycle_time(const sim::World& world, std::span<const Demonstration> d
     for (std::size_t i = 1; i < d.size(); ++i) {
       const Eigen::VectorXd q = d.position.row(static_cast<Eigen::Index>(i)).transpose();
       const Eigen::VectorXd v = d.velocity.row(static_cast<Eigen::Index>(i)).transpose();
-      if (judge->update(q.data(), v.data(), d.time[i] - d.time[i - 1]) == sim::PlantEvent::kDump) {
-        total += d.time[i] - cycle_start;
-        cycle_start = d.time[i];
-        ++cycles;
+      switch (judge->update(q.data(), v.data(), d.time[i] - d.time[i - 1])) {
+        case sim::PlantEvent::kPickup:
+          ++r.pickups;
+          break;
+        case sim::PlantEvent::kSpill:
+          ++r.spills;
+          break;
+        case sim::PlantEvent::kDump:
+          total += d.time[i] - cycle_start;
+          cycle_start = d.time[i];
+          ++r.dumps;
+          break;
+        case sim::PlantEvent::kNone:
+          break;
       }
     }
   }
-  return cycles > 0 ? total / static_cast<double>(cycles) : kNaN;
+  r.cycle_time = r.dumps > 0 ? total / static_cast<double>(r.dumps) : kNaN;
+  r.spills_per_load =
+      r.pickups > 0 ? static_cast<double>(r.spills) / static_cast<double>(r.pickups) : kNaN;
+  return r;
+}
+
+double demo_cycle_time(const sim::World& world, std::span<const Demonstration> demos,
+                       const std::string& pattern) {
+  return judge_demos(world, demos, pattern).cycle_time;
 }
 
 namespace {

@@ -61,9 +61,20 @@ struct RehearsalResult {
   double simulated_time = 0.0;      ///< [s]
 };
 
-/// Mean cycle [s] of recorded demonstrations, judged by the world's task rules: the first cycle
-/// runs from the demo's start to its first dump, the others from dump to dump. NaN when no demo
-/// dumps. Demos need objects named "pile" and "truck".
+/// Recorded demonstrations judged by the world's task rules: the follower's reference.
+struct DemoReference {
+  double cycle_time = 0.0;  ///< [s] mean cycle (NaN when no demo dumps)
+  std::size_t pickups = 0, dumps = 0, spills = 0;
+  double spills_per_load = 0.0;  ///< spills / pickups (NaN when nothing was picked up)
+};
+
+/// Judges recorded demonstrations by the world's task rules. The first cycle runs from the
+/// demo's start to its first dump, the others from dump to dump, so a spilled load's time counts
+/// in the cycle that ends with the next dump. Demos need objects named "pile" and "truck".
+DemoReference judge_demos(const sim::World& world, std::span<const Demonstration> demos,
+                          const std::string& pattern);
+
+/// judge_demos(...).cycle_time.
 double demo_cycle_time(const sim::World& world, std::span<const Demonstration> demos,
                        const std::string& pattern);
 

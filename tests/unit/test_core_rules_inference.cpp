@@ -596,6 +596,40 @@ TEST(InferenceRules, AnInstructionTheOperatorAlreadyFollowsMeasuresNoReaction) {
 // 4.5). With T4 moved to q = (0.45, -0.2), 23 from q = 0 only gets from m2 195 to 177 (9.5 %
 // closer: joint 0's 0.45 rad stay): not feasible, so the feasible weights are 12, 21, 32 and the
 // confidence 5.1 / (5.1 + 4.1 + 3.1) = 0.415 (with 23 it would be 5.1 / 14.4).
+// A subgoal the experts pass through is passed, not returned to. The plan instructs 12 toward
+// T1 (q = (0.5, 0)); the machine comes by with joint 1 at 0.1 rad, where 12 no longer gets
+// closer: squared Mahalanobis distance (0.1 sin 0.1 / 1 cm)^2 + (0.1 / 0.055)^2 = 1.00 + 3.31 =
+// 4.31 (the tool is 0.1 m beyond joint 1), over the arrival region's 3.36 and inside the stay
+// radius's 13.28. Where the experts' most likely move after 12 at T1 is 11, which moves joint 0
+// on the same way, T1 is arrived at and the plan goes on from it: 32, the only move from T1 that
+// closes on S0. Where it is 21, which does not move joint 0, the plan corrects toward T1
+// (no_progress, 23: 0.2 s to T1, longer than the reaction time) as before; and so it does,
+// however the experts go on, with joint 1 at 0.2 rad (4.0 + 13.2 = 17.2, outside the stay
+// radius).
+TEST(InferenceRules, ASubgoalTheExpertsPassThroughIsPassed) {
+  const RobotModel robot = test::planar_robot(2);
+  for (const bool continues : {true, false}) {
+    for (const double off : {0.1, 0.2}) {
+      SCOPED_TRACE(std::to_string(continues) + " " + std::to_string(off));
+      InstructionPolicy p = hand_policy(robot);
+      p.transition_counts[T1](k12, continues ? k11 : k21) = 10;
+      Session s(p, robot);
+      ASSERT_EQ(s.run("22", 1).instructed, code("12"));
+      ASSERT_EQ(s.ins.last().next_ranked.front(), code(continues ? "11" : "21"));
+      s.q = Eigen::Vector2d(0.5, off);
+      const Instruction& out = s.run("12", 1);
+      if (continues && off < 0.15) {
+        EXPECT_EQ(out.event, PlanEvent::kArrived);
+        EXPECT_EQ(out.instructed, code("32"));
+      } else {
+        EXPECT_EQ(out.event, PlanEvent::kNoProgress);
+        EXPECT_EQ(out.instructed, code("23"));
+        EXPECT_EQ(out.target.subgoal, static_cast<int>(T1));
+      }
+    }
+  }
+}
+
 TEST(InferenceRules, AMoveThatGainsLessThanAFifthIsNoCandidate) {
   const RobotModel robot = test::planar_robot(2);
   InstructionPolicy p = hand_policy(robot);

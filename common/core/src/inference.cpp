@@ -1050,11 +1050,29 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
     plan_from(target, arrived_with(), PlanEvent::kArrived, q);
   } else if (is_blocked) {
     replan_toward_target(PlanEvent::kBlocked, q);
+  } else if (instruction_done && passes_through(m2)) {
+    plan_from(target, arrived_with(), PlanEvent::kArrived, q);
   } else if (instruction_done) {
     replan_toward_target(PlanEvent::kNoProgress, q);
   } else if (adopt_due) {
     adopt_operator_move(q);
   }
+}
+
+// The experts' most likely next move at the target (next_ranked's front) moves every joint that
+// this move moves, the same way: they passed through the target without stopping there (a
+// segment ends where the set of moving joints changes). Near it, inside its stay radius, a move
+// that no longer approaches it has passed it: turning back to it (a correction that reversed a
+// late follower's swing, traced on the backhoe) gains nothing the experts did.
+bool Instructor::passes_through(double m2) const {
+  if (m2 > policy_.params.guidance.stay_mahalanobis2 || out_.next_ranked.empty()) return false;
+  const auto i = policy_.primitive_index(out_.instructed);
+  const auto next = policy_.primitive_index(out_.next_ranked.front());
+  if (!i || !next || *i == *next || out_.instructed == still_) return false;
+  for (Eigen::Index j = 0; j < velocity_[*i].size(); ++j) {
+    if (velocity_[*i][j] != 0.0 && !(velocity_[*i][j] * velocity_[*next][j] > 0.0)) return false;
+  }
+  return true;
 }
 
 // The operator's own move (not the instruction, not the one it replaced, which a late operator

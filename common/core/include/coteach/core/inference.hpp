@@ -221,6 +221,7 @@ class Instructor {
                              const Pose& pose);
   void adopt_operator_move(const Eigen::VectorXd& q);
   bool rerouted(double time) const;
+  bool passes_through(double m2) const;
   bool own_move_lasted(double time) const;
 
   const InstructionPolicy& policy_;

@@ -20,8 +20,8 @@ assert 0.5 < j["cycle_time_ratio"] < 1.3, j
 assert j["expert_reference"] == "train/manifest.yaml", j
 for k in ("spills_per_load", "reversals_per_min", "longest_standstill_s", "dump_height_m"):
     assert k in j, k
-# The training demos judged by the same rules: 29 loads of 30 cycles, 2 released off the bed.
-assert (j["expert_loads"], j["expert_spills"]) == (29, 2), j
+# The training demos judged by the same rules: the expert loads and dumps all 30 cycles.
+assert (j["expert_loads"], j["expert_spills"], j["expert_spills_per_load"]) == (30, 0, 0.0), j
 PY
 "$COTEACH" rehearse p.yaml --placements 1 --trace trace.csv > /dev/null 2>&1
 head -1 trace.csv | grep -q "^placement,time,q,sticks,current,instructed,event,target" \

@@ -9,6 +9,7 @@
 #include "coteach/core/dpmirl.hpp"
 #include "coteach/core/primitive.hpp"
 #include "coteach/sim/excavator_sim.hpp"
+#include "coteach/sim/plant.hpp"
 #include "coteach/sim/scripted_expert.hpp"
 #include "sim_fixtures.hpp"
 
@@ -253,6 +254,8 @@ TEST(SimTruckLoading, WaypointsAreReachedInTheObjectFrames) {
   const int dig = phase_index(ds, "dig");
   const int lower_truck = phase_index(ds, "lower_truck");
   const int dump = phase_index(ds, "dump");
+  // Over the bed: inside its half length along the truck's radial axis (0.09 m).
+  const double bed = PlantParams{}.bed_half_length;
   for (const SimulatedDemo& sd : ds.demos) {
     for (const PhaseStart& ps : sd.phase_starts) {
       if (ps.phase == dig) {
@@ -267,15 +270,51 @@ TEST(SimTruckLoading, WaypointsAreReachedInTheObjectFrames) {
         EXPECT_LT(ps.end_waypoint[3], ps.start_waypoint[3] - 0.5);
       }
       if (ps.phase == lower_truck) {  // above the truck bed
-        EXPECT_LT(std::abs(ps.start_waypoint.x()), 0.061);
+        EXPECT_LT(std::abs(ps.start_waypoint.x()), bed);
         EXPECT_NEAR(ps.start_waypoint.z(), 0.12, 0.05);
       }
       if (ps.phase == dump) {
-        EXPECT_LT(std::abs(ps.start_waypoint.x()), 0.061);
+        EXPECT_LT(std::abs(ps.start_waypoint.x()), bed);
         EXPECT_NEAR(ps.start_waypoint.z(), 0.05, 0.05);
         EXPECT_GT(ps.end_waypoint[3], ps.start_waypoint[3] + 0.15);  // bucket opened, arm out
       }
     }
+  }
+}
+
+// The expert loads the truck: every cycle of every demo, replayed through the world's task rules
+// (TruckMonitor), picks a load up and dumps it on the bed. Open loop, its timing can carry a
+// release past the bed's end; such a demo is drawn again. Seed 7 is one where, drawn once, 9 of
+// its 29 loads went off the bed.
+TEST(SimTruckLoading, TheExpertDumpsEveryLoadOnTheBed) {
+  const RobotModel robot = default_excavator();
+  for (const std::uint64_t seed : {1u, 7u}) {
+    SCOPED_TRACE(seed);
+    SimOptions o;
+    o.seed = seed;
+    const SimulatedDataset ds = simulate_truck_loading(robot, o);
+    std::size_t pickups = 0, dumps = 0, spills = 0;
+    for (const SimulatedDemo& sd : ds.demos) {
+      TruckMonitor monitor(robot, PlantParams{});
+      TruckTask task;
+      task.pile = sd.demo.objects.at(0).position;
+      task.truck = sd.demo.objects.at(1).position;
+      task.start = sd.true_position.row(0).transpose();
+      monitor.reset(task);
+      for (Eigen::Index i = 1; i < sd.true_position.rows(); ++i) {
+        const Eigen::VectorXd q = sd.true_position.row(i).transpose();
+        const Eigen::VectorXd v = sd.true_velocity.row(i).transpose();
+        switch (monitor.update(q.data(), v.data(), 1.0 / robot.sample_rate)) {
+          case PlantEvent::kPickup: ++pickups; break;
+          case PlantEvent::kDump: ++dumps; break;
+          case PlantEvent::kSpill: ++spills; break;
+          case PlantEvent::kNone: break;
+        }
+      }
+    }
+    EXPECT_EQ(pickups, o.demos * o.cycles);
+    EXPECT_EQ(dumps, o.demos * o.cycles);
+    EXPECT_EQ(spills, 0u);
   }
 }
 

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "coteach/sim/excavator_sim.hpp"
+#include "coteach/sim/plant.hpp"
 #include "coteach/sim/random.hpp"
 #include "phase_solver.hpp"
 #include "trajectory.hpp"
@@ -84,6 +85,16 @@ Layout scaled_layout(const ExcavatorGeometry& g) {
   return l;
 }
 
+// The world's task rules (PlantParams defaults) with their lengths scaled as the layout is: what
+// the expert's demos are judged by.
+PlantParams scaled_rules(const ExcavatorGeometry& g) {
+  static const double reference = reach(*excavator_geometry(default_excavator()));
+  const double s = reach(g) / reference;
+  PlantParams p;
+  for (double* v : {&p.dig_radius, &p.dig_height, &p.bed_half_length, &p.bed_half_width}) *v *= s;
+  return p;
+}
+
 // Residual weights (radial, lateral, z [1], pitch [m/rad]) of the constrained phase solves.
 // The boom alone moves the tool on a circle that is nearly vertical over the truck: it sets the
 // height well, the radial distance hardly at all, so height dominates.
@@ -95,6 +106,7 @@ constexpr double kMinMove = 0.10;      // [rad] the main joint(s) of a phase
 constexpr double kMinBoomMove = 0.05;  // [rad] the boom's share in the swing phases and dump arm
 constexpr int kMaxPlacementAttempts = 1000;
 constexpr int kMaxCycleRedraws = 200;  // per placement
+constexpr int kMaxCleanTakes = 200;    // draws of a demo until one spills nothing
 
 struct CycleDraw {
   ObjectState dig, fill, above_truck, dump;
@@ -343,7 +355,32 @@ const std::vector<std::string>& truck_loading_phases() {
   return names;
 }
 
-SimulatedDataset simulate_truck_loading(const RobotModel& robot, const SimOptions& options) {
+namespace {
+
+// The rendered cycles judged by the world's task rules (TruckMonitor) on the noise-free motion:
+// every cycle ends in a dump and no load is spilled.
+bool dumps_every_load(const RobotModel& robot, const PlantParams& rules, const SimulatedDemo& d,
+                      const Eigen::Vector3d& pile, const Eigen::Vector3d& truck,
+                      std::size_t cycles) {
+  TruckMonitor monitor(robot, rules);
+  TruckTask task;
+  task.pile = pile;
+  task.truck = truck;
+  task.start = d.true_position.row(0).transpose();
+  monitor.reset(task);
+  const double dt = 1.0 / robot.sample_rate;
+  std::size_t dumps = 0;
+  for (Eigen::Index i = 1; i < d.true_position.rows(); ++i) {
+    const Eigen::VectorXd q = d.true_position.row(i).transpose();
+    const Eigen::VectorXd v = d.true_velocity.row(i).transpose();
+    const PlantEvent e = monitor.update(q.data(), v.data(), dt);
+    if (e == PlantEvent::kSpill) return false;
+    if (e == PlantEvent::kDump) ++dumps;
+  }
+  return dumps == cycles;
+}
+
+SimulatedDataset simulate(const RobotModel& robot, const SimOptions& options, bool judged) {
   const auto geometry = excavator_geometry(robot);
   if (!geometry) {
     throw std::invalid_argument("simulate_truck_loading: robot '" + robot.name +
@@ -352,6 +389,7 @@ SimulatedDataset simulate_truck_loading(const RobotModel& robot, const SimOption
   }
   detail::validate_options(options);
   const Layout layout = scaled_layout(*geometry);
+  const PlantParams rules = scaled_rules(*geometry);
   SimulatedDataset out;
   out.robot = robot;
   out.phase_names = truck_loading_phases();
@@ -363,40 +401,59 @@ SimulatedDataset simulate_truck_loading(const RobotModel& robot, const SimOption
     Rng timing_rng(derive_seed(options.seed, i, 2));
     Rng noise_rng(derive_seed(options.seed, i, 3));
     const double speed_factor = plan_rng.uniform(0.85, 1.15);
-    std::optional<Plan> plan;
-    Eigen::Vector3d pile, truck;
-    // A placement is kept when the un-jittered cycle is feasible; a cycle whose jitter makes a
-    // motion infeasible is then redrawn.
-    for (int attempt = 0; attempt < kMaxPlacementAttempts && !plan; ++attempt) {
-      pile = place(plan_rng.uniform(-layout.pile_bearing, layout.pile_bearing),
-                   plan_rng.uniform(layout.pile_distance[0], layout.pile_distance[1]), 0.0);
-      truck = place(plan_rng.uniform(layout.truck_bearing[0], layout.truck_bearing[1]),
-                    plan_rng.uniform(layout.truck_distance[0], layout.truck_distance[1]),
-                    layout.truck_height);
-      TruckPlanner planner(robot, *geometry, layout, pile, truck);
-      std::size_t failed = 0;
-      if (!planner.plan(std::vector<CycleDraw>(2, nominal_cycle(layout)), &failed)) continue;
-      std::vector<CycleDraw> draws;
-      for (std::size_t c = 0; c <= options.cycles; ++c) {
-        draws.push_back(draw_cycle(layout, plan_rng));
+    // An expert does not drop its load: a demo that spills one (the open-loop timing can carry
+    // the release past the bed's end) is drawn again, placement included.
+    for (int take = 0;; ++take) {
+      std::optional<Plan> plan;
+      Eigen::Vector3d pile, truck;
+      // A placement is kept when the un-jittered cycle is feasible; a cycle whose jitter makes a
+      // motion infeasible is then redrawn.
+      for (int attempt = 0; attempt < kMaxPlacementAttempts && !plan; ++attempt) {
+        pile = place(plan_rng.uniform(-layout.pile_bearing, layout.pile_bearing),
+                     plan_rng.uniform(layout.pile_distance[0], layout.pile_distance[1]), 0.0);
+        truck = place(plan_rng.uniform(layout.truck_bearing[0], layout.truck_bearing[1]),
+                      plan_rng.uniform(layout.truck_distance[0], layout.truck_distance[1]),
+                      layout.truck_height);
+        TruckPlanner planner(robot, *geometry, layout, pile, truck);
+        std::size_t failed = 0;
+        if (!planner.plan(std::vector<CycleDraw>(2, nominal_cycle(layout)), &failed)) continue;
+        std::vector<CycleDraw> draws;
+        for (std::size_t c = 0; c <= options.cycles; ++c) {
+          draws.push_back(draw_cycle(layout, plan_rng));
+        }
+        for (int redraw = 0; redraw < kMaxCycleRedraws; ++redraw) {
+          plan = planner.plan(draws, &failed);
+          if (plan) break;
+          draws[failed] = draw_cycle(layout, plan_rng);
+          if (failed + 1 < draws.size()) draws[failed + 1] = draw_cycle(layout, plan_rng);
+        }
       }
-      for (int redraw = 0; redraw < kMaxCycleRedraws; ++redraw) {
-        plan = planner.plan(draws, &failed);
-        if (plan) break;
-        draws[failed] = draw_cycle(layout, plan_rng);
-        if (failed + 1 < draws.size()) draws[failed + 1] = draw_cycle(layout, plan_rng);
+      if (!plan) {
+        throw std::runtime_error(
+            "simulate_truck_loading: no feasible pile/truck placement for robot '" + robot.name +
+            "'");
+      }
+      SimulatedDemo demo = detail::render_demo(robot, *plan, {{"pile", pile}, {"truck", truck}},
+                                               demo_name(i), speed_factor, timing_rng, noise_rng,
+                                               {options.position_noise, options.velocity_noise});
+      if (!judged || dumps_every_load(robot, rules, demo, pile, truck, options.cycles)) {
+        out.demos.push_back(std::move(demo));
+        break;
+      }
+      if (take + 1 >= kMaxCleanTakes) {
+        throw std::runtime_error("simulate_truck_loading: no demo without a spill in " +
+                                 std::to_string(kMaxCleanTakes) + " draws for robot '" +
+                                 robot.name + "'");
       }
     }
-    if (!plan) {
-      throw std::runtime_error(
-          "simulate_truck_loading: no feasible pile/truck placement for robot '" + robot.name +
-          "'");
-    }
-    out.demos.push_back(detail::render_demo(robot, *plan, {{"pile", pile}, {"truck", truck}},
-                                            demo_name(i), speed_factor, timing_rng, noise_rng,
-                                            {options.position_noise, options.velocity_noise}));
   }
   return out;
+}
+
+}  // namespace
+
+SimulatedDataset simulate_truck_loading(const RobotModel& robot, const SimOptions& options) {
+  return simulate(robot, options, true);
 }
 
 TruckTask draw_truck_task(const RobotModel& robot, std::uint64_t seed) {
@@ -404,7 +461,9 @@ TruckTask draw_truck_task(const RobotModel& robot, std::uint64_t seed) {
   options.demos = 1;
   options.cycles = 1;
   options.seed = seed;
-  const SimulatedDataset ds = simulate_truck_loading(robot, options);
+  // The placement and start pose only: the one-cycle demo is not judged, so a placement does not
+  // depend on how that cycle's dump went.
+  const SimulatedDataset ds = simulate(robot, options, false);
   const SimulatedDemo& demo = ds.demos.front();
   TruckTask task;
   task.pile = demo.demo.objects.at(0).position;

@@ -630,6 +630,51 @@ TEST(InferenceRules, ASubgoalTheExpertsPassThroughIsPassed) {
   }
 }
 
+// An instruction nobody follows is given up (guidance.restart_time, 3 s). At q = 0 the plan
+// instructs 12 toward T1. The operator holds still instead: the instructed motion would still
+// lead there (no no_progress), and holding still is no move of their own (no adoption, no
+// rerouting), so before the rule the instruction stood for as long as the operator did. For
+// 3 s (75 samples) it stands; at the next sample the plan starts over (event restarted) as an
+// episode starts, from the subgoal of highest posterior, S0, where Pi gives 12 again. An
+// operator who, doing something else, still brings the machine closer (a tenth in squared
+// distance, here q0 0.1 rad further every 2 s) keeps the instruction; and so does one who
+// follows it without getting closer, which no_progress and blocked deal with.
+TEST(InferenceRules, AnInstructionNobodyFollowsIsGivenUp) {
+  const RobotModel robot = test::planar_robot(2);
+  const InstructionPolicy p = hand_policy(robot);
+  {
+    Session s(p, robot);
+    ASSERT_EQ(s.run("22", 1).instructed, code("12"));  // t = 0
+    EXPECT_EQ(s.run("22", 75).event, PlanEvent::kStart);  // t = 3.0 s: still the first plan
+    const Instruction& out = s.run("22", 1);              // t = 3.04 s
+    EXPECT_EQ(out.event, PlanEvent::kRestarted);
+    EXPECT_STREQ(plan_event_name(out.event), "restarted");
+    EXPECT_EQ(out.instructed, code("12"));
+    EXPECT_EQ(out.target.subgoal, static_cast<int>(T1));
+    EXPECT_EQ(s.run("22", 75).event, PlanEvent::kRestarted);  // and again 3 s later
+  }
+  {
+    Session s(p, robot);
+    ASSERT_EQ(s.run("22", 1).instructed, code("12"));
+    for (int i = 1; i <= 3; ++i) {
+      EXPECT_EQ(s.run("22", 50).event, PlanEvent::kStart) << i;  // 2 s
+      s.q[0] = 0.1 * i;
+    }
+  }
+  {
+    Session s(p, robot);
+    ASSERT_EQ(s.run("22", 1).instructed, code("12"));
+    EXPECT_EQ(s.run("12", 100).event, PlanEvent::kStart);  // 4 s doing it, going nowhere
+  }
+  {
+    InstructionPolicy never = hand_policy(robot);
+    never.params.guidance.restart_time = 0.0;
+    Session s(never, robot);
+    ASSERT_EQ(s.run("22", 1).instructed, code("12"));
+    EXPECT_EQ(s.run("22", 200).event, PlanEvent::kStart);
+  }
+}
+
 TEST(InferenceRules, AMoveThatGainsLessThanAFifthIsNoCandidate) {
   const RobotModel robot = test::planar_robot(2);
   InstructionPolicy p = hand_policy(robot);

@@ -98,6 +98,7 @@ InstructionPolicy make_policy() {
   p.edges[0].openings = 2;
   p.params.guidance.approach_time = 0.25;
   p.params.guidance.stay_mahalanobis2 = 20.0;
+  p.params.guidance.restart_time = 4.5;
   return p;
 }
 
@@ -126,6 +127,7 @@ void expect_same(const InstructionPolicy& a, const InstructionPolicy& b) {
   EXPECT_EQ(a.params.guidance.reversal_window, b.params.guidance.reversal_window);
   EXPECT_EQ(a.params.guidance.adopt_time, b.params.guidance.adopt_time);
   EXPECT_EQ(a.params.guidance.reaction_prior, b.params.guidance.reaction_prior);
+  EXPECT_EQ(a.params.guidance.restart_time, b.params.guidance.restart_time);
   ASSERT_EQ(a.edges.size(), b.edges.size());
   for (std::size_t e = 0; e < a.edges.size(); ++e) {
     EXPECT_EQ(a.edges[e].from, b.edges[e].from);
@@ -364,14 +366,18 @@ TEST(PolicyYaml, ProbabilitiesMustSumToOneAndMatchTheCounts) {
   EXPECT_NEAR(pi(1, 0), 2.1 / 2.2, 1e-15);
 }
 
-// A coteach-policy/2 file written before `guidance.stay_mahalanobis2` and the edges'
-// `arrival_offset` and `arrival_joints` existed still loads: the stay radius takes its default
-// (13.28), every arrival offset is zero (the subgoal's mean) and no edge has joint arrivals.
+// A coteach-policy/2 file written before `guidance.stay_mahalanobis2`, `guidance.restart_time`
+// and the edges' `arrival_offset` and `arrival_joints` existed still loads: the stay radius and
+// the restart time take their defaults (13.28, 3 s), every arrival offset is zero (the
+// subgoal's mean) and no edge has joint arrivals.
 TEST(PolicyYaml, FilesWithoutTheLaterOptionalKeysStillLoad) {
   std::string text = coteach::io::policy_to_yaml(make_policy());
   const std::size_t stay = text.find("    stay_mahalanobis2: ");
   ASSERT_NE(stay, std::string::npos);
   text.erase(stay, text.find('\n', stay) + 1 - stay);
+  const std::size_t restart = text.find("    restart_time: ");
+  ASSERT_NE(restart, std::string::npos);
+  text.erase(restart, text.find('\n', restart) + 1 - restart);
   int erased = 0;  // arrival_offset and everything after it (joint arrivals, openings)
   for (std::size_t at; (at = text.find(", arrival_offset: [")) != std::string::npos; ++erased) {
     text.erase(at, text.find('}', at) - at);
@@ -379,6 +385,7 @@ TEST(PolicyYaml, FilesWithoutTheLaterOptionalKeysStillLoad) {
   EXPECT_EQ(erased, 2);
   const InstructionPolicy p = coteach::io::parse_policy(rehash(text), "old.yaml", nullptr);
   EXPECT_EQ(p.params.guidance.stay_mahalanobis2, 13.28);
+  EXPECT_EQ(p.params.guidance.restart_time, 3.0);
   for (const coteach::SubgoalEdge& e : p.edges) {
     EXPECT_TRUE(e.arrival_offset.isZero()) << e.from;
     EXPECT_EQ(e.arrival_joints.size(), 0) << e.from;

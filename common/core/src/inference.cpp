@@ -89,6 +89,8 @@ const char* plan_event_name(PlanEvent e) {
       return "rerouted";
     case PlanEvent::kPassed:
       return "passed";
+    case PlanEvent::kRestarted:
+      return "restarted";
   }
   return "?";
 }
@@ -557,6 +559,8 @@ void Instructor::instruct(const Candidate& c, std::span<const Candidate> ranked,
   t.timed = c.timed;
   until_ = now_ + c.duration;
   since_ = now_;
+  closest_m2_ = std::numeric_limits<double>::infinity();
+  closer_at_ = now_;
   if (c.timed) stay_time_ += c.duration;
   joint_goal_ = c.joint_goal;
   joint_stop_ = c.joint_stop;
@@ -587,7 +591,7 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
     plan_prev_ = prev;
     out_.from_object = policy_.subgoals[from].object;
     const bool reached = why == PlanEvent::kArrived || why == PlanEvent::kRerouted;
-    if (reached || why == PlanEvent::kStart) {
+    if (reached || why == PlanEvent::kStart || why == PlanEvent::kRestarted) {
       if (out_.from_object != visits_object_) {  // a new visit to an object: its loops start over
         std::fill(visits_.begin(), visits_.end(), 0);
         visits_object_ = out_.from_object;
@@ -1035,6 +1039,14 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
     plan_from(static_cast<std::size_t>(active_), current_, PlanEvent::kRerouted, q);
     return;
   }
+  if (lost_track(time, m2)) {
+    // Start over as an episode starts: from where the experts' demonstrations began, with
+    // their openings (every one began empty-handed).
+    opening_from_ = opening_subgoal(pose, q, out_.subgoal);
+    opening_ = true;
+    plan_from(opening_from_, current_, PlanEvent::kRestarted, q);
+    return;
+  }
   if (!is_blocked && joint_goal_pending(q, v)) {
     if (adopt_due) adopt_operator_move(q);
     return;
@@ -1073,6 +1085,20 @@ bool Instructor::passes_through(double m2) const {
     if (velocity_[*i][j] != 0.0 && !(velocity_[*i][j] * velocity_[*next][j] > 0.0)) return false;
   }
   return true;
+}
+
+// The operator has not been doing the instruction, and the machine has come no closer (by a
+// tenth in squared Mahalanobis distance) to its target, for restart_time: the plan has lost
+// the task. The pose cannot tell whether the bucket is loaded: after a spill, an attentive
+// simulated novice, who sees its bucket empty, would not swing it on to the truck, and the
+// instruction to do so stood on the screen until its cycle timed out (traced, docs/study.md).
+bool Instructor::lost_track(double time, double m2) {
+  if (m2 <= 0.9 * closest_m2_) {
+    closest_m2_ = m2;
+    closer_at_ = time;
+  }
+  const double limit = policy_.params.guidance.restart_time;
+  return limit > 0.0 && current_ != out_.instructed && time - closer_at_ >= limit - 1e-9;
 }
 
 // The operator's own move (not the instruction, not the one it replaced, which a late operator

@@ -101,6 +101,7 @@ void write_params(std::string& out, const PolicyParams& q, int indent) {
   out += i1 + "reversal_window: " + format_double(g.reversal_window) + "\n";
   out += i1 + "adopt_time: " + format_double(g.adopt_time) + "\n";
   out += i1 + "reaction_prior: " + format_double(g.reaction_prior) + "\n";
+  out += i1 + "restart_time: " + format_double(g.restart_time) + "\n";
 }
 
 PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
@@ -170,11 +171,11 @@ PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
         "arrive_mahalanobis2", "approach_time", "min_speed_fraction", "min_hold",
         "reversal_window",     "adopt_time",    "reaction_prior"};
     if (require_all) {
-      r.check_keys(*g, listed, {"stay_mahalanobis2"});
+      r.check_keys(*g, listed, {"stay_mahalanobis2", "restart_time"});
     } else {
       r.check_keys(*g, {}, {"arrive_mahalanobis2", "stay_mahalanobis2", "approach_time",
                             "min_speed_fraction", "min_hold", "reversal_window", "adopt_time",
-                            "reaction_prior"});
+                            "reaction_prior", "restart_time"});
     }
     GuidanceParams& q = p.guidance;
     pr.number(*g, "arrive_mahalanobis2", kPositive, q.arrive_mahalanobis2);
@@ -187,6 +188,7 @@ PolicyParams read_params(const Reader& r, const Node& map, bool require_all) {
     pr.number(*g, "reversal_window", kNonNegative, q.reversal_window);
     pr.number(*g, "adopt_time", kNonNegative, q.adopt_time);
     pr.number(*g, "reaction_prior", kNonNegative, q.reaction_prior);
+    ParamReader(r, false).number(*g, "restart_time", kNonNegative, q.restart_time);
   }
   return p;
 }
@@ -230,6 +232,7 @@ void validate_policy_params(const PolicyParams& p, const std::string& source) {
   check(source, "guidance.reversal_window", g.reversal_window, detail::kNonNegative);
   check(source, "guidance.adopt_time", g.adopt_time, detail::kNonNegative);
   check(source, "guidance.reaction_prior", g.reaction_prior, detail::kNonNegative);
+  check(source, "guidance.restart_time", g.restart_time, detail::kNonNegative);
 }
 
 }  // namespace coteach::io

@@ -29,6 +29,8 @@ enum class PlanEvent : std::uint8_t {
   kRerouted = 7,   ///< the operator's own move took the machine to another subgoal than the
                    ///< plan's: the plan goes on from there
   kPassed = 8,     ///< a timed move carried a joint past where the experts ended that move
+  kRestarted = 9,  ///< the operator has not followed the instruction for restart_time while the
+                   ///< machine came no closer to its target: the plan starts over
 };
 const char* plan_event_name(PlanEvent e);  ///< "start", "arrived", ...
 
@@ -222,6 +224,7 @@ class Instructor {
   void adopt_operator_move(const Eigen::VectorXd& q);
   bool rerouted(double time) const;
   bool passes_through(double m2) const;
+  bool lost_track(double time, double m2);
   bool own_move_lasted(double time) const;
 
   const InstructionPolicy& policy_;
@@ -262,6 +265,8 @@ class Instructor {
   double stay_time_ = 0.0;            // [s] of timed instructions since the plan got to from_
   PrimitiveCode plan_prev_ = 0;       // primitive that brought the plan there (0 = none)
   double since_ = 0.0;                // [s] when the instruction started
+  double closest_m2_ = 0.0;           // closest the pose has come to the target since then
+  double closer_at_ = 0.0;            // [s] when it last came a tenth closer
   double start_distance_ = 0.0;       // Mahalanobis distance to the target then
   double until_ = 0.0;                // [s] end of a timed instruction
   ObjectState point_ = ObjectState::Zero();  // where the instruction ends, in the target's frame

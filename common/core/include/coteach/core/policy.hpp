@@ -41,6 +41,10 @@ struct GuidanceParams {
   /// [s] Prior of the operator's reaction time (instruction change to visible motion), until
   /// measured; the next instruction is given this long before the target is predicted reached.
   double reaction_prior = 0.2;
+  /// [s] An instruction toward a target that the operator has not been doing for this long,
+  /// while the machine came no closer to the target, is given up: the plan starts over as an
+  /// episode does (0: never).
+  double restart_time = 3.0;
 };
 
 struct PolicyParams {

@@ -635,7 +635,9 @@ TEST(InferenceRules, ASubgoalTheExpertsPassThroughIsPassed) {
 // lead there (no no_progress), and holding still is no move of their own (no adoption, no
 // rerouting), so before the rule the instruction stood for as long as the operator did. For
 // 3 s (75 samples) it stands; at the next sample the plan starts over (event restarted) as an
-// episode starts, from the subgoal of highest posterior, S0, where Pi gives 12 again. An
+// episode starts, from the subgoal of highest posterior, S0, without the instruction it gave
+// up: Pi's next best, 21 toward T2. 3 s later that one is given up, and 12 toward T1 may be
+// given again (only the last one given up is refused, until the plan reaches a subgoal). An
 // operator who, doing something else, still brings the machine closer (a tenth in squared
 // distance, here q0 0.1 rad further every 2 s) keeps the instruction; and so does one who
 // follows it without getting closer, which no_progress and blocked deal with.
@@ -649,9 +651,12 @@ TEST(InferenceRules, AnInstructionNobodyFollowsIsGivenUp) {
     const Instruction& out = s.run("22", 1);              // t = 3.04 s
     EXPECT_EQ(out.event, PlanEvent::kRestarted);
     EXPECT_STREQ(plan_event_name(out.event), "restarted");
-    EXPECT_EQ(out.instructed, code("12"));
-    EXPECT_EQ(out.target.subgoal, static_cast<int>(T1));
-    EXPECT_EQ(s.run("22", 75).event, PlanEvent::kRestarted);  // and again 3 s later
+    EXPECT_EQ(out.instructed, code("21"));
+    EXPECT_EQ(out.target.subgoal, static_cast<int>(T2));
+    const Instruction& again = s.run("22", 76);  // and again 3 s later
+    EXPECT_EQ(again.event, PlanEvent::kRestarted);
+    EXPECT_EQ(again.instructed, code("12"));
+    EXPECT_EQ(again.target.subgoal, static_cast<int>(T1));
   }
   {
     Session s(p, robot);

@@ -188,6 +188,8 @@ void Instructor::reset(std::span<const TaskObject> objects) {
   replaced_ = 0;
   replaced_at_ = -std::numeric_limits<double>::infinity();
   adopted_checked_ = true;
+  refused_ = 0;
+  refused_target_ = -1;
   reaction_ = policy_.params.guidance.reaction_prior;
   awaiting_response_ = false;
   out_ = Instruction{};
@@ -414,6 +416,9 @@ bool Instructor::executable(const SubgoalEdge& edge, const Eigen::VectorXd& q, c
   }
   if (only_target >= 0 && edge.to != static_cast<std::size_t>(only_target)) return false;
   if (excluded(edge.primitive) || blocked(i, q)) return false;
+  // An instruction given up because the operator would not do it (restarted) is not given
+  // again, toward the same target, until the plan reaches a subgoal.
+  if (edge.primitive == refused_ && static_cast<int>(edge.to) == refused_target_) return false;
   // A subgoal reached this often since the plan came to this object is a loop (k12 -> k14
   // -> k12 ...) that the experts leave: do not lead back into it.
   if (only_target < 0 && visits_[edge.to] >= kMaxVisits) return false;
@@ -600,6 +605,7 @@ void Instructor::plan_from(std::size_t from, PrimitiveCode prev, PlanEvent why,
       stay_time_ = 0.0;
     }
     if (reached && from != opening_from_) opening_ = false;
+    if (reached) refused_target_ = -1;
     std::vector<Candidate> cands;
     // Until the plan has left the subgoal where the episode began, the experts' openings there
     // lead (every demonstration began empty-handed; the pose alone cannot tell an empty bucket
@@ -1041,7 +1047,9 @@ void Instructor::advance_toward_target(double time, const Eigen::VectorXd& q,
   }
   if (lost_track(time, m2)) {
     // Start over as an episode starts: from where the experts' demonstrations began, with
-    // their openings (every one began empty-handed).
+    // their openings (every one began empty-handed), without the instruction given up.
+    refused_ = out_.instructed;
+    refused_target_ = out_.target.subgoal;
     opening_from_ = opening_subgoal(pose, q, out_.subgoal);
     opening_ = true;
     plan_from(opening_from_, current_, PlanEvent::kRestarted, q);

@@ -267,6 +267,8 @@ class Instructor {
   double since_ = 0.0;                // [s] when the instruction started
   double closest_m2_ = 0.0;           // closest the pose has come to the target since then
   double closer_at_ = 0.0;            // [s] when it last came a tenth closer
+  PrimitiveCode refused_ = 0;         // an instruction given up (restarted) and its target:
+  int refused_target_ = -1;           // not given again until the plan reaches a subgoal
   double start_distance_ = 0.0;       // Mahalanobis distance to the target then
   double until_ = 0.0;                // [s] end of a timed instruction
   ObjectState point_ = ObjectState::Zero();  // where the instruction ends, in the target's frame

@@ -70,11 +70,16 @@ double reach(const ExcavatorGeometry& g) {
   return g.pivot_radial + g.length[0] + g.length[1] + g.length[2];
 }
 
+// How much larger than the default excavator this one is: its reach over the default's.
+double scale_of(const ExcavatorGeometry& g) {
+  static const double reference = reach(*excavator_geometry(default_excavator()));
+  return reach(g) / reference;
+}
+
 // The same task for a larger or smaller excavator: every length scales with the reach, angles
 // stay, so a uniformly scaled robot performs the same joint motions.
 Layout scaled_layout(const ExcavatorGeometry& g) {
-  static const double reference = reach(*excavator_geometry(default_excavator()));
-  const double s = reach(g) / reference;
+  const double s = scale_of(g);
   Layout l;
   for (double* v : {&l.pile_distance[0], &l.pile_distance[1], &l.truck_distance[0],
                     &l.truck_distance[1], &l.truck_height, &l.position_jitter,
@@ -88,8 +93,7 @@ Layout scaled_layout(const ExcavatorGeometry& g) {
 // The world's task rules (PlantParams defaults) with their lengths scaled as the layout is: what
 // the expert's demos are judged by.
 PlantParams scaled_rules(const ExcavatorGeometry& g) {
-  static const double reference = reach(*excavator_geometry(default_excavator()));
-  const double s = reach(g) / reference;
+  const double s = scale_of(g);
   PlantParams p;
   for (double* v : {&p.dig_radius, &p.dig_height, &p.bed_half_length, &p.bed_half_width}) *v *= s;
   return p;
